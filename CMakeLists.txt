@@ -1,0 +1,131 @@
+cmake_minimum_required(VERSION 3.16)
+project(tessera VERSION 0.1.0 LANGUAGES CXX)
+
+# One catkin package, two builds:
+#  - with catkin found (and TESSERA_WITH_ROS not OFF): core library + ROS nodes + rostests;
+#  - with -DTESSERA_WITH_ROS=OFF or no catkin: the core library, its gtests, benchmarks and tools
+#    with plain CMake and GoogleTest, so the numerical work never waits on ROS.
+# Sources are picked up per folder (core/src/<area>/*.cpp, test/<area>/*.cpp, bench/*.cpp,
+# tools/*.cpp, nodes/*.cpp): adding a file needs no edit here.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+# -O2 and an instruction set every x86-64 has (no -march=native: CI machines differ).
+set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG")
+set(TESSERA_ARCH_FLAGS "" CACHE STRING "Extra code-generation flags, e.g. -march=x86-64-v2")
+
+find_package(catkin QUIET COMPONENTS
+  roscpp rosbag std_msgs std_srvs geometry_msgs sensor_msgs rosgraph_msgs tf2_ros message_generation)
+if(catkin_FOUND)
+  set(_ros_default ON)
+else()
+  set(_ros_default OFF)
+endif()
+option(TESSERA_WITH_ROS "Build the ROS nodes and rostests (needs catkin)" ${_ros_default})
+if(TESSERA_WITH_ROS AND NOT catkin_FOUND)
+  message(FATAL_ERROR "TESSERA_WITH_ROS=ON but catkin (or one of its components) was not found; "
+                      "run scripts/bootstrap or configure with -DTESSERA_WITH_ROS=OFF")
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(PNG REQUIRED)
+
+# ---------------------------------------------------------------------------------------------------
+# ROS package set-up (message/service generation must precede catkin_package).
+if(TESSERA_WITH_ROS)
+  add_service_files(DIRECTORY srv FILES Step.srv)
+  generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+  catkin_package(
+    INCLUDE_DIRS core/include
+    LIBRARIES tessera_core
+    CATKIN_DEPENDS roscpp rosbag std_msgs std_srvs geometry_msgs sensor_msgs rosgraph_msgs tf2_ros
+                   message_runtime)
+  set(TESSERA_BIN_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+else()
+  set(TESSERA_BIN_DIR ${CMAKE_BINARY_DIR}/bin)
+endif()
+
+# ---------------------------------------------------------------------------------------------------
+# Core library: no ROS headers. Warnings are errors here.
+file(GLOB_RECURSE TESSERA_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/*.cpp)
+add_library(tessera_core ${TESSERA_CORE_SOURCES})
+target_include_directories(tessera_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>)
+target_link_libraries(tessera_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE yaml-cpp PNG::PNG)
+target_compile_options(tessera_core PRIVATE -Wall -Wextra -Werror ${TESSERA_ARCH_FLAGS})
+target_compile_definitions(tessera_core PUBLIC TESSERA_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+set_target_properties(tessera_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+function(tessera_executable name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE tessera_core)
+  target_compile_options(${name} PRIVATE -Wall -Wextra ${TESSERA_ARCH_FLAGS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TESSERA_BIN_DIR})
+endfunction()
+
+# Command-line tools (mesh generators, converters, scene runner): tools/<name>.cpp -> <name>.
+file(GLOB TESSERA_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
+foreach(src ${TESSERA_TOOL_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  tessera_executable(${name} ${src})
+endforeach()
+
+# Benchmarks: bench/<name>.cpp -> bench_<name>. They print figures; they are not tests.
+file(GLOB TESSERA_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+foreach(src ${TESSERA_BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  tessera_executable(bench_${name} ${src})
+endforeach()
+
+# ---------------------------------------------------------------------------------------------------
+# Core gtests: one executable per area (test/<area>/*.cpp), every test case its own ctest test.
+enable_testing()
+find_package(GTest REQUIRED)
+include(GoogleTest)
+file(GLOB TESSERA_TEST_AREAS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/test/*)
+foreach(dir ${TESSERA_TEST_AREAS})
+  get_filename_component(area ${dir} NAME)
+  file(GLOB area_sources CONFIGURE_DEPENDS ${dir}/*_test.cpp)
+  if(area STREQUAL "ros" OR NOT area_sources)
+    continue()
+  endif()
+  add_executable(test_${area} ${area_sources})
+  target_link_libraries(test_${area} PRIVATE tessera_core GTest::gtest GTest::gtest_main)
+  target_compile_options(test_${area} PRIVATE -Wall -Wextra)
+  target_compile_definitions(test_${area} PRIVATE TESSERA_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/test")
+  gtest_discover_tests(test_${area} TEST_PREFIX "${area}." DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS core TIMEOUT 600)
+  list(APPEND TESSERA_TEST_TARGETS test_${area})
+endforeach()
+add_custom_target(tessera_tests DEPENDS ${TESSERA_TEST_TARGETS})
+
+# ---------------------------------------------------------------------------------------------------
+# ROS nodes (thin adapters) and rostests.
+if(TESSERA_WITH_ROS)
+  file(GLOB TESSERA_NODE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*.cpp)
+  foreach(src ${TESSERA_NODE_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    tessera_executable(${name} ${src})
+    target_include_directories(${name} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+    target_link_libraries(${name} PRIVATE ${catkin_LIBRARIES})
+    add_dependencies(${name} ${PROJECT_NAME}_generate_messages_cpp)
+    list(APPEND TESSERA_NODE_TARGETS ${name})
+  endforeach()
+
+  find_package(rostest REQUIRED)
+  file(GLOB TESSERA_ROSTESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/*.test)
+  foreach(launch ${TESSERA_ROSTESTS})
+    get_filename_component(name ${launch} NAME_WE)
+    add_rostest_gtest(rostest_${name} ${launch} ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/${name}_rostest.cpp)
+    target_include_directories(rostest_${name} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+    target_link_libraries(rostest_${name} tessera_core ${catkin_LIBRARIES})
+    add_dependencies(rostest_${name} ${TESSERA_NODE_TARGETS} ${PROJECT_NAME}_generate_messages_cpp)
+    add_dependencies(tessera_tests rostest_${name})
+  endforeach()
+endif()
