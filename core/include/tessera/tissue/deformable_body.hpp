@@ -1,0 +1,53 @@
+// tessera::tissue::DeformableBody — what every soft-tissue model offers to the rest of the toolkit.
+//
+// Collision, contact, fluid coupling, rendering and the ROS nodes talk to tissue only through this
+// interface. A concrete model keeps its immutable parameters (rest mesh, material, boundary
+// conditions) in a model type and what a step changes (positions, velocities) in a state type; this
+// interface exposes the state read-only and the inputs a step consumes.
+#pragma once
+
+#include <Eigen/Core>
+#include <string_view>
+#include <vector>
+
+#include "tessera/mesh/tet_mesh.hpp"
+
+namespace tessera::tissue {
+
+// Per-step diagnostics (solver effort and health), reported by step().
+struct StepReport {
+  int iterations = 0;      // linear-solver (or Newton) iterations used
+  double residual = 0.0;   // final relative residual
+  int inverted_elements = 0;
+};
+
+class DeformableBody {
+ public:
+  virtual ~DeformableBody() = default;
+
+  virtual std::string_view model_name() const = 0;
+
+  // Advances the state by dt_s with the current external forces and boundary conditions.
+  // Throws tessera::Error (never returns NaN state) if the step fails.
+  virtual StepReport step(double dt_s) = 0;
+  // Restores the rest state (positions = rest, velocities = 0, external forces cleared).
+  virtual void reset() = 0;
+
+  // Current node positions [m] and velocities [m/s], world frame, 3 × num_nodes.
+  virtual const Eigen::Matrix3Xd& positions_m() const = 0;
+  virtual const Eigen::Matrix3Xd& velocities_m_s() const = 0;
+  virtual const mesh::TetMesh& rest_mesh() const = 0;
+
+  // External nodal forces [N], 3 × num_nodes, held until replaced (contact, fluid pressure, grasp).
+  virtual void set_external_forces(const Eigen::Matrix3Xd& force_N) = 0;
+
+  // Boundary surface: triangles index into surface_nodes(), whose entries are node indices.
+  virtual const Eigen::Matrix3Xi& surface_triangles() const = 0;
+  virtual const std::vector<int>& surface_nodes() const = 0;
+
+  // Energies for conservation checks [J].
+  virtual double kinetic_energy_J() const = 0;
+  virtual double elastic_energy_J() const = 0;
+};
+
+}  // namespace tessera::tissue
