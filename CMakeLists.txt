@@ -43,7 +43,7 @@ if(TESSERA_WITH_ROS)
   generate_messages(DEPENDENCIES std_msgs geometry_msgs)
   catkin_package(
     INCLUDE_DIRS core/include
-    LIBRARIES tessera_core
+    LIBRARIES tessera_common
     CATKIN_DEPENDS roscpp rosbag std_msgs std_srvs geometry_msgs sensor_msgs rosgraph_msgs tf2_ros
                    message_runtime)
   set(TESSERA_BIN_DIR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -52,15 +52,41 @@ else()
 endif()
 
 # ---------------------------------------------------------------------------------------------------
-# Core library: no ROS headers. Warnings are errors here.
-file(GLOB_RECURSE TESSERA_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/*.cpp)
-add_library(tessera_core ${TESSERA_CORE_SOURCES})
-target_include_directories(tessera_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>)
-target_link_libraries(tessera_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX PRIVATE yaml-cpp PNG::PNG)
-target_compile_options(tessera_core PRIVATE -Wall -Wextra -Werror ${TESSERA_ARCH_FLAGS})
-target_compile_definitions(tessera_core PUBLIC TESSERA_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
-set_target_properties(tessera_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# Core: one library per capability folder (core/src/<area>/ -> tessera_<area>), no ROS headers,
+# warnings are errors. An area links only the areas and packages it needs, so a test or tool that
+# uses one area builds only that area. tessera_core is all of them, for nodes, tools and benchmarks.
+add_library(tessera_core INTERFACE)
+function(tessera_area area)
+  cmake_parse_arguments(A "" "" "DEPS;INCLUDES" ${ARGN})
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/${area}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_library(tessera_${area} ${sources})
+  target_include_directories(tessera_${area} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/core/include>)
+  target_include_directories(tessera_${area} SYSTEM PUBLIC ${A_INCLUDES})
+  target_link_libraries(tessera_${area} PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX ${A_DEPS})
+  target_compile_options(tessera_${area} PRIVATE -Wall -Wextra -Werror ${TESSERA_ARCH_FLAGS})
+  target_compile_definitions(tessera_${area} PUBLIC TESSERA_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  set_target_properties(tessera_${area} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(tessera_core INTERFACE tessera_${area})
+endfunction()
+
+tessera_area(common)
+tessera_area(mesh   DEPS tessera_common)
+tessera_area(scene  DEPS tessera_common yaml-cpp)
+tessera_area(sim    DEPS tessera_common)
+tessera_area(solve  DEPS tessera_common)
+tessera_area(tissue DEPS tessera_mesh tessera_solve tessera_scene)
+tessera_area(fluid  DEPS tessera_mesh tessera_sim tessera_scene)
+tessera_area(muscle DEPS tessera_common tessera_scene)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/rigid)
+  find_package(Bullet REQUIRED)   # MODULE mode: absolute paths (Bullet's own config is broken on Debian)
+  find_package(urdfdom REQUIRED)
+  tessera_area(rigid DEPS tessera_mesh tessera_muscle tessera_scene ${BULLET_LIBRARIES} ${urdfdom_LIBRARIES}
+               INCLUDES ${BULLET_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
+endif()
 
 function(tessera_executable name)
   add_executable(${name} ${ARGN})
@@ -96,7 +122,12 @@ foreach(dir ${TESSERA_TEST_AREAS})
     continue()
   endif()
   add_executable(test_${area} ${area_sources})
-  target_link_libraries(test_${area} PRIVATE tessera_core GTest::gtest GTest::gtest_main)
+  if(TARGET tessera_${area})
+    target_link_libraries(test_${area} PRIVATE tessera_${area})
+  else()
+    target_link_libraries(test_${area} PRIVATE tessera_core)
+  endif()
+  target_link_libraries(test_${area} PRIVATE GTest::gtest GTest::gtest_main)
   target_compile_options(test_${area} PRIVATE -Wall -Wextra)
   target_compile_definitions(test_${area} PRIVATE TESSERA_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}/test")
   gtest_discover_tests(test_${area} TEST_PREFIX "${area}." DISCOVERY_TIMEOUT 60
