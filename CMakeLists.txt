@@ -81,12 +81,22 @@ tessera_area(solve  DEPS tessera_common)
 tessera_area(tissue DEPS tessera_mesh tessera_solve tessera_scene)
 tessera_area(fluid  DEPS tessera_mesh tessera_sim tessera_scene)
 tessera_area(muscle DEPS tessera_common tessera_scene)
+tessera_area(collide DEPS tessera_mesh tessera_scene)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/rigid)
   find_package(Bullet REQUIRED)   # MODULE mode: absolute paths (Bullet's own config is broken on Debian)
   find_package(urdfdom REQUIRED)
   tessera_area(rigid DEPS tessera_mesh tessera_muscle tessera_scene ${BULLET_LIBRARIES} ${urdfdom_LIBRARIES}
                INCLUDES ${BULLET_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
 endif()
+
+# world: composes a scene's components into a running simulation; it alone depends on every model area.
+set(TESSERA_WORLD_DEPS tessera_scene tessera_sim tessera_tissue tessera_collide)
+foreach(optional fluid rigid)
+  if(TARGET tessera_${optional})
+    list(APPEND TESSERA_WORLD_DEPS tessera_${optional})
+  endif()
+endforeach()
+tessera_area(world DEPS ${TESSERA_WORLD_DEPS})
 
 function(tessera_executable name)
   add_executable(${name} ${ARGN})

@@ -44,6 +44,13 @@ struct Params::Impl {
     throw Error(msg, c);
   }
 
+  // The key node of `key` (its mark is the line the key is written on), or the block if absent.
+  YAML::Node key_node(const std::string& key) const {
+    for (const auto& kv : node)
+      if (kv.first.Scalar() == key) return kv.first;
+    return node;
+  }
+
   // The value node of `key`, marked as read; throws if missing.
   YAML::Node get(const std::string& key) const {
     read.insert(key);
@@ -136,7 +143,7 @@ std::string Params::choice(const std::string& key, const std::vector<std::string
     if (o == v) return v;
   std::string list;
   for (const auto& o : options) list += (list.empty() ? "" : ", ") + o;
-  impl_->fail_at(has(key) ? std::as_const(impl_->node)[key] : impl_->node, key, "'" + v + "' is not one of: " + list);
+  impl_->fail_at(impl_->key_node(key), key, "'" + v + "' is not one of: " + list);
 }
 
 Eigen::Vector3d Params::vec3(const std::string& key) const {
@@ -189,7 +196,7 @@ void Params::finish() const {
 }
 
 void Params::fail(const std::string& key, const std::string& message) const {
-  impl_->fail_at(key.empty() || !has(key) ? impl_->node : std::as_const(impl_->node)[key], key, message);
+  impl_->fail_at(impl_->key_node(key), key, message);
 }
 
 const std::filesystem::path& Params::scene_file() const { return impl_->file; }

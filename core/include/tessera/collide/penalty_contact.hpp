@@ -1,0 +1,37 @@
+// Node-based penalty contact between a rigid tool and a deformable body's surface nodes.
+//
+// For every surface node x_i inside the tool (signed distance d_i < 0) the tool pushes it out along
+// the surface normal n_i with a spring-damper of the penetration depth p_i = −d_i:
+//     f_i = max(0, k p_i − c (v_i − v_tool(x_i)) · n_i) n_i               (no adhesion)
+// and the tool receives the reaction F = −Σ f_i and torque τ = Σ (x_i − o) × (−f_i) about its
+// origin o. This is the classic penalty method (e.g. Teschner et al. 2005, "Collision detection for
+// deformable objects", §contact response); its stiffness k is per node, so the contact stiffness
+// seen by the tool grows with the number of nodes in contact (refine the surface to converge it).
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "tessera/collide/tool.hpp"
+
+namespace tessera::collide {
+
+struct PenaltyContactModel {
+  double stiffness_N_m = 500.0;    // k, per node
+  double damping_N_s_m = 0.5;      // c, per node
+};
+
+struct ContactResult {
+  Eigen::Matrix3Xd node_force_N;                            // 3 × num_nodes, zero off contact
+  Eigen::Vector3d force_on_tool_world_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d torque_on_tool_world_Nm = Eigen::Vector3d::Zero();  // about the tool origin
+  int num_contacts = 0;
+  double max_penetration_m = 0.0;
+};
+
+// Evaluates the contact for the listed surface nodes; `out` is resized to the node count.
+void compute_penalty_contact(const PenaltyContactModel& model, const ToolModel& tool, const ToolState& tool_state,
+                             const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xd& velocities_m_s,
+                             const std::vector<int>& surface_nodes, ContactResult* out);
+
+}  // namespace tessera::collide
