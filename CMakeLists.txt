@@ -98,25 +98,28 @@ foreach(optional fluid rigid)
 endforeach()
 tessera_area(world DEPS ${TESSERA_WORLD_DEPS})
 
-function(tessera_executable name)
-  add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE tessera_core)
-  target_compile_options(${name} PRIVATE -Wall -Wextra ${TESSERA_ARCH_FLAGS})
-  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${TESSERA_BIN_DIR})
+# An executable whose file is `output` and whose CMake target is `target` (the two differ for tools
+# and nodes, whose file names may equal a library target's, e.g. the tessera_sim node).
+function(tessera_executable target output)
+  add_executable(${target} ${ARGN})
+  target_link_libraries(${target} PRIVATE tessera_core)
+  target_compile_options(${target} PRIVATE -Wall -Wextra ${TESSERA_ARCH_FLAGS})
+  set_target_properties(${target} PROPERTIES OUTPUT_NAME ${output} RUNTIME_OUTPUT_DIRECTORY ${TESSERA_BIN_DIR})
 endfunction()
 
-# Command-line tools (mesh generators, converters, scene runner): tools/<name>.cpp -> <name>.
+# Command-line tools (mesh generators, converters, scene runner): tools/<name>.cpp -> target
+# tool_<name>, executable <name>.
 file(GLOB TESSERA_TOOL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cpp)
 foreach(src ${TESSERA_TOOL_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  tessera_executable(${name} ${src})
+  tessera_executable(tool_${name} ${name} ${src})
 endforeach()
 
 # Benchmarks: bench/<name>.cpp -> bench_<name>. They print figures; they are not tests.
 file(GLOB TESSERA_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
 foreach(src ${TESSERA_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  tessera_executable(bench_${name} ${src})
+  tessera_executable(bench_${name} bench_${name} ${src})
 endforeach()
 
 # ---------------------------------------------------------------------------------------------------
@@ -152,11 +155,11 @@ if(TESSERA_WITH_ROS)
   file(GLOB TESSERA_NODE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*.cpp)
   foreach(src ${TESSERA_NODE_SOURCES})
     get_filename_component(name ${src} NAME_WE)
-    tessera_executable(${name} ${src})
-    target_include_directories(${name} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-    target_link_libraries(${name} PRIVATE ${catkin_LIBRARIES})
-    add_dependencies(${name} ${PROJECT_NAME}_generate_messages_cpp)
-    list(APPEND TESSERA_NODE_TARGETS ${name})
+    tessera_executable(node_${name} ${name} ${src})
+    target_include_directories(node_${name} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+    target_link_libraries(node_${name} PRIVATE ${catkin_LIBRARIES})
+    add_dependencies(node_${name} ${PROJECT_NAME}_generate_messages_cpp)
+    list(APPEND TESSERA_NODE_TARGETS node_${name})
   endforeach()
 
   find_package(rostest REQUIRED)
