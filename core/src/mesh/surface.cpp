@@ -1,0 +1,52 @@
+#include "tessera/mesh/surface.hpp"
+
+#include <Eigen/Geometry>
+#include <array>
+
+#include "tessera/mesh/faces.hpp"
+
+namespace tessera::mesh {
+
+Surface extract_surface(const TetMesh& mesh) {
+  const std::vector<OrientedFace> faces = sorted_faces(mesh);
+  std::vector<const OrientedFace*> boundary;
+  for (std::size_t i = 0; i < faces.size();) {
+    std::size_t j = i + 1;
+    while (j < faces.size() && faces[j].key == faces[i].key) ++j;
+    if (j - i == 1) boundary.push_back(&faces[i]);
+    i = j;
+  }
+  Surface s;
+  std::vector<int> vertex_of_node(static_cast<std::size_t>(mesh.num_nodes()), -1);
+  for (const OrientedFace* f : boundary)
+    for (int n : f->key) vertex_of_node[static_cast<std::size_t>(n)] = 0;
+  for (int n = 0; n < mesh.num_nodes(); ++n)
+    if (vertex_of_node[static_cast<std::size_t>(n)] == 0) {
+      vertex_of_node[static_cast<std::size_t>(n)] = static_cast<int>(s.nodes.size());
+      s.nodes.push_back(n);
+    }
+  s.mesh.positions_m.resize(3, static_cast<Eigen::Index>(s.nodes.size()));
+  for (std::size_t i = 0; i < s.nodes.size(); ++i)
+    s.mesh.positions_m.col(static_cast<Eigen::Index>(i)) = mesh.positions_m.col(s.nodes[i]);
+  s.mesh.triangles.resize(3, static_cast<Eigen::Index>(boundary.size()));
+  s.tet_of_triangle.resize(static_cast<Eigen::Index>(boundary.size()));
+  for (std::size_t t = 0; t < boundary.size(); ++t) {
+    const OrientedFace& f = *boundary[t];
+    for (int a = 0; a < 3; ++a)
+      s.mesh.triangles(a, static_cast<Eigen::Index>(t)) =
+          vertex_of_node[static_cast<std::size_t>(mesh.tets(kTetFaces[f.local][a], f.tet))];
+    s.tet_of_triangle[static_cast<Eigen::Index>(t)] = f.tet;
+  }
+  return s;
+}
+
+double enclosed_volume_m3(const TriMesh& surface) {
+  double v = 0;
+  for (int t = 0; t < surface.num_triangles(); ++t) {
+    const auto& x = surface.positions_m;
+    v += x.col(surface.triangles(0, t)).dot(x.col(surface.triangles(1, t)).cross(x.col(surface.triangles(2, t))));
+  }
+  return v / 6.0;
+}
+
+}  // namespace tessera::mesh
