@@ -1,0 +1,31 @@
+// Voxelisation of the cavity: which grid cells are fluid.
+//
+// A cell is fluid when its centre lies inside the cavity. For a closed triangle surface (the inner
+// surface of the uterus wall, any orientation) inside-ness is ray parity: a ray along +x from the
+// centre crosses the surface an odd number of times. The ray is offset by an irrational fraction of a
+// cell (1e-6 h) so it never passes exactly through an edge or vertex of a grid-aligned mesh.
+// Masks are dense (unpadded) arrays, index Grid::dense_index, 1 = fluid.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "tessera/fluid/grid.hpp"
+#include "tessera/mesh/tet_mesh.hpp"
+
+namespace tessera::fluid {
+
+using CellMask = std::vector<std::uint8_t>;
+
+// Cells whose centres are inside the closed surface (positions_m 3×V, triangles 3×T). Throws
+// tessera::Error (field "triangles"/"positions_m", element index) on out-of-range indices or
+// non-finite positions.
+CellMask voxelize_surface(const Grid& grid, const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles);
+CellMask voxelize_surface(const Grid& grid, const mesh::TriMesh& surface);
+
+// Cells whose centres satisfy `inside` (analytic domains: boxes, channels, ellipsoids).
+CellMask voxelize_implicit(const Grid& grid, const std::function<bool(const Eigen::Vector3d&)>& inside);
+
+}  // namespace tessera::fluid

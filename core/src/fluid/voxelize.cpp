@@ -1,0 +1,101 @@
+#include "tessera/fluid/voxelize.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "tessera/common/error.hpp"
+
+namespace tessera::fluid {
+
+Grid grid_around(const Eigen::Vector3d& min_m, const Eigen::Vector3d& max_m, double spacing_m, int ghost_layers) {
+  if (!(spacing_m > 0.0) || !std::isfinite(spacing_m)) throw Error("spacing must be positive", {"", 0, "spacing_m", -1});
+  if (!min_m.allFinite() || !max_m.allFinite() || (max_m - min_m).minCoeff() < 0.0)
+    throw Error("box must be finite with max >= min", {"", 0, "domain_max_m", -1});
+  if (ghost_layers < 0) throw Error("ghost layers must be >= 0", {"", 0, "ghost_layers", -1});
+  Grid g;
+  g.spacing_m = spacing_m;
+  for (int a = 0; a < 3; ++a) {
+    const double n = std::ceil((max_m[a] - min_m[a]) / spacing_m - 1e-9);
+    if (n > 4096) throw Error("more than 4096 cells along one axis", {"", 0, "spacing_m", a});
+    g.cells[a] = std::max(1, static_cast<int>(n)) + 2 * ghost_layers;
+    // Centre the cells on the box.
+    g.origin_m[a] = 0.5 * (min_m[a] + max_m[a]) - 0.5 * g.cells[a] * spacing_m;
+  }
+  return g;
+}
+
+CellMask voxelize_implicit(const Grid& grid, const std::function<bool(const Eigen::Vector3d&)>& inside) {
+  CellMask mask(grid.num_cells(), 0);
+  for (int k = 0; k < grid.nz(); ++k)
+    for (int j = 0; j < grid.ny(); ++j)
+      for (int i = 0; i < grid.nx(); ++i) mask[grid.dense_index(i, j, k)] = inside(grid.cell_centre_m(i, j, k)) ? 1 : 0;
+  return mask;
+}
+
+CellMask voxelize_surface(const Grid& grid, const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) {
+  const int nv = static_cast<int>(positions_m.cols());
+  for (int v = 0; v < nv; ++v)
+    if (!positions_m.col(v).allFinite()) throw Error("non-finite wall node position", {"", 0, "positions_m", v});
+  for (int t = 0; t < triangles.cols(); ++t)
+    for (int c = 0; c < 3; ++c)
+      if (triangles(c, t) < 0 || triangles(c, t) >= nv)
+        throw Error("triangle node index out of range", {"", 0, "triangles", t});
+
+  const double h = grid.spacing_m;
+  const int ny = grid.ny(), nz = grid.nz();
+  // Ray rows (j, k) at the cell centres, offset by an irrational fraction of a cell.
+  const double dy = 0.7548776662466927e-6 * h, dz = 0.5698402909980532e-6 * h;
+  auto row_y = [&](int j) { return grid.origin_m.y() + (j + 0.5) * h + dy; };
+  auto row_z = [&](int k) { return grid.origin_m.z() + (k + 0.5) * h + dz; };
+
+  // Bin triangles by the ray rows their yz bounding box covers.
+  std::vector<std::vector<int>> bins(static_cast<size_t>(ny) * nz);
+  for (int t = 0; t < triangles.cols(); ++t) {
+    Eigen::Vector3d lo = positions_m.col(triangles(0, t)), hi = lo;
+    for (int c = 1; c < 3; ++c) {
+      lo = lo.cwiseMin(positions_m.col(triangles(c, t)));
+      hi = hi.cwiseMax(positions_m.col(triangles(c, t)));
+    }
+    const int j0 = std::max(0, static_cast<int>(std::floor((lo.y() - grid.origin_m.y()) / h - 0.5)));
+    const int j1 = std::min(ny - 1, static_cast<int>(std::ceil((hi.y() - grid.origin_m.y()) / h - 0.5)));
+    const int k0 = std::max(0, static_cast<int>(std::floor((lo.z() - grid.origin_m.z()) / h - 0.5)));
+    const int k1 = std::min(nz - 1, static_cast<int>(std::ceil((hi.z() - grid.origin_m.z()) / h - 0.5)));
+    for (int k = k0; k <= k1; ++k)
+      for (int j = j0; j <= j1; ++j) bins[static_cast<size_t>(k) * ny + j].push_back(t);
+  }
+
+  CellMask mask(grid.num_cells(), 0);
+  std::vector<double> crossings;
+  for (int k = 0; k < nz; ++k) {
+    for (int j = 0; j < ny; ++j) {
+      const double y = row_y(j), z = row_z(k);
+      crossings.clear();
+      for (int t : bins[static_cast<size_t>(k) * ny + j]) {
+        const Eigen::Vector3d a = positions_m.col(triangles(0, t)), b = positions_m.col(triangles(1, t)),
+                              c = positions_m.col(triangles(2, t));
+        // 2-D barycentric coordinates of (y, z) in the triangle's yz projection.
+        const double det = (b.y() - a.y()) * (c.z() - a.z()) - (c.y() - a.y()) * (b.z() - a.z());
+        if (det == 0.0) continue;  // edge-on to the ray
+        const double l1 = ((y - a.y()) * (c.z() - a.z()) - (c.y() - a.y()) * (z - a.z())) / det;
+        const double l2 = ((b.y() - a.y()) * (z - a.z()) - (y - a.y()) * (b.z() - a.z())) / det;
+        const double l0 = 1.0 - l1 - l2;
+        if (l0 < 0.0 || l1 < 0.0 || l2 < 0.0) continue;
+        crossings.push_back(l0 * a.x() + l1 * b.x() + l2 * c.x());
+      }
+      std::sort(crossings.begin(), crossings.end());
+      size_t passed = 0;
+      for (int i = 0; i < grid.nx(); ++i) {
+        const double x = grid.origin_m.x() + (i + 0.5) * h;
+        while (passed < crossings.size() && crossings[passed] < x) ++passed;
+        mask[grid.dense_index(i, j, k)] = (passed % 2 == 1) ? 1 : 0;
+      }
+    }
+  }
+  return mask;
+}
+
+CellMask voxelize_surface(const Grid& grid, const mesh::TriMesh& surface) {
+  return voxelize_surface(grid, surface.positions_m, surface.triangles);
+}
+
+}  // namespace tessera::fluid
