@@ -1,0 +1,116 @@
+// BlockPattern assembly against dense assembly, and every LinearSolver kind against a dense LLT.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+#include "tessera/common/error.hpp"
+#include "tessera/solve/block_pattern.hpp"
+#include "tessera/solve/linear_solver.hpp"
+
+namespace ts = tessera::solve;
+
+namespace {
+
+// A chain of overlapping 4-node elements over 12 nodes.
+Eigen::MatrixXi chain_elements() {
+  Eigen::MatrixXi el(4, 9);
+  for (int e = 0; e < 9; ++e) el.col(e) << e, e + 1, e + 2, e + 3;
+  return el;
+}
+
+// Random SPD element matrices assembled through the pattern, and densely.
+void assemble(const ts::BlockPattern& p, const Eigen::MatrixXi& el, ts::SparseMatrix& A, Eigen::MatrixXd& D) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  A = p.zero_matrix();
+  D = Eigen::MatrixXd::Zero(3 * p.num_nodes(), 3 * p.num_nodes());
+  for (int e = 0; e < el.cols(); ++e) {
+    Eigen::MatrixXd B(12, 12);
+    for (int i = 0; i < 144; ++i) B(i) = u(rng);
+    const Eigen::MatrixXd Ke = B * B.transpose();
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b) {
+        p.add_block(A.valuePtr(), p.block_base(e, a, b), el(b, e), Ke.block<3, 3>(3 * a, 3 * b));
+        D.block<3, 3>(3 * el(a, e), 3 * el(b, e)) += Ke.block<3, 3>(3 * a, 3 * b);
+      }
+  }
+}
+
+}  // namespace
+
+TEST(BlockPattern, AssemblyMatchesDenseAndColoursAreNodeDisjoint) {
+  const Eigen::MatrixXi el = chain_elements();
+  const ts::BlockPattern p(12, el);
+  ts::SparseMatrix A;
+  Eigen::MatrixXd D;
+  assemble(p, el, A, D);
+  EXPECT_LT((Eigen::MatrixXd(A) - D).norm(), 1e-12 * D.norm());
+  // Node 0 and node 5 share no element.
+  EXPECT_EQ(p.pair_base(0, 5), -1);
+  EXPECT_GE(p.pair_base(2, 5), 0);
+  int total = 0;
+  for (const auto& colour : p.colours()) {
+    std::vector<int> seen(12, 0);
+    for (int e : colour)
+      for (int a = 0; a < 4; ++a) EXPECT_EQ(seen[el(a, e)]++, 0);
+    total += static_cast<int>(colour.size());
+  }
+  EXPECT_EQ(total, 9);
+  EXPECT_EQ(p.colours().size(), 4u);  // a chain of 4-cliques needs exactly 4 colours
+}
+
+TEST(BlockPattern, ReducedGatherIsTheFreeFreeSubmatrix) {
+  const Eigen::MatrixXi el = chain_elements();
+  const ts::BlockPattern p(12, el);
+  ts::SparseMatrix A;
+  Eigen::MatrixXd D;
+  assemble(p, el, A, D);
+  std::vector<bool> fixed(12, false);
+  fixed[0] = fixed[7] = fixed[11] = true;
+  const ts::ReducedPattern r(p, fixed);
+  ts::SparseMatrix Ar = r.zero;
+  r.gather(A, Ar);
+  ASSERT_EQ(r.free_nodes.size(), 9u);
+  const Eigen::MatrixXd Dr = Eigen::MatrixXd(Ar);
+  for (int a = 0; a < 9; ++a)
+    for (int b = 0; b < 9; ++b)
+      EXPECT_LT((Dr.block<3, 3>(3 * a, 3 * b) - D.block<3, 3>(3 * r.free_nodes[a], 3 * r.free_nodes[b])).norm(), 1e-12);
+}
+
+TEST(LinearSolver, EveryKindMatchesDenseCholesky) {
+  const Eigen::MatrixXi el = chain_elements();
+  const ts::BlockPattern p(12, el);
+  ts::SparseMatrix A;
+  Eigen::MatrixXd D;
+  assemble(p, el, A, D);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(36, -1.0, 2.0);
+  const Eigen::VectorXd ref = D.llt().solve(b);
+  for (const auto& name : ts::solver_names()) {
+    ts::SolverOptions o;
+    o.kind = ts::solver_kind(name);
+    o.tolerance = 1e-12;
+    o.max_iterations = 2000;
+    ts::LinearSolver s(o);
+    s.analyze(A);
+    s.factorize(A);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(36);
+    const ts::SolveReport r = s.solve(b, x);
+    EXPECT_LT((x - ref).norm(), 1e-8 * ref.norm()) << name;
+    EXPECT_LE(r.residual, 1e-10) << name;
+    if (name == "ldlt") EXPECT_EQ(r.iterations, 1);
+  }
+}
+
+TEST(LinearSolver, IndefiniteMatrixIsAnError) {
+  const Eigen::MatrixXi el = chain_elements();
+  const ts::BlockPattern p(12, el);
+  ts::SparseMatrix A;
+  Eigen::MatrixXd D;
+  assemble(p, el, A, D);
+  A.coeffRef(5, 5) = -1e6;
+  ts::LinearSolver s;
+  s.analyze(A);
+  EXPECT_THROW(s.factorize(A), tessera::Error);
+  EXPECT_THROW(ts::solver_kind("pardiso"), tessera::Error);
+}
