@@ -1,0 +1,34 @@
+// Writes a simulation's outputs to a folder: wrench.csv (one row per recorded step) and, at the
+// end, summary.yaml (scene, simulated and wall time, real-time factor, per-rate-group timing, tool
+// command counts, peak force).
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include "tessera/world/simulation.hpp"
+
+namespace tessera::world {
+
+class Recorder {
+ public:
+  // Creates `output_dir` if needed; throws Error if it cannot be written.
+  Recorder(const std::filesystem::path& output_dir, const Simulation& sim);
+
+  // Appends the current tool state and wrench: t_s, tool position (world), force and torque
+  // (tool frame), contact count and largest penetration.
+  void record(const Simulation& sim);
+  // Writes summary.yaml; commands_accepted/rejected are the tool-command counts of the caller.
+  void write_summary(long commands_accepted, long commands_rejected) const;
+
+ private:
+  std::filesystem::path dir_;
+  const Simulation& sim_;
+  std::ofstream csv_;
+  std::chrono::steady_clock::time_point wall_start_;
+  long rows_ = 0;
+  double peak_force_N_ = 0.0;
+};
+
+}  // namespace tessera::world

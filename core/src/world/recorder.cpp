@@ -1,0 +1,63 @@
+#include "tessera/world/recorder.hpp"
+
+#include <algorithm>
+#include <iomanip>
+
+#include "tessera/common/error.hpp"
+
+namespace tessera::world {
+
+Recorder::Recorder(const std::filesystem::path& output_dir, const Simulation& sim)
+    : dir_(output_dir), sim_(sim), wall_start_(std::chrono::steady_clock::now()) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir_, ec);
+  const auto csv_path = dir_ / "wrench.csv";
+  csv_.open(csv_path);
+  if (!csv_) throw Error("cannot write output file", {csv_path.string(), 0, "", -1});
+  csv_ << "t_s,tool_x_m,tool_y_m,tool_z_m,force_x_N,force_y_N,force_z_N,torque_x_Nm,torque_y_Nm,torque_z_Nm,"
+          "contacts,max_penetration_m\n";
+  csv_ << std::setprecision(9);
+}
+
+void Recorder::record(const Simulation& sim) {
+  csv_ << sim::ns_to_seconds(sim.now_ns());
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  ToolWrench w;
+  if (sim.has_tool()) {
+    p = sim.tool_state().T_world_tool.translation();
+    w = sim.tool_wrench();
+  }
+  for (int i = 0; i < 3; ++i) csv_ << ',' << p[i];
+  for (int i = 0; i < 3; ++i) csv_ << ',' << w.force_N[i];
+  for (int i = 0; i < 3; ++i) csv_ << ',' << w.torque_Nm[i];
+  csv_ << ',' << w.num_contacts << ',' << w.max_penetration_m << '\n';
+  peak_force_N_ = std::max(peak_force_N_, w.force_N.norm());
+  ++rows_;
+}
+
+void Recorder::write_summary(long commands_accepted, long commands_rejected) const {
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start_).count();
+  const double sim_s = sim::ns_to_seconds(sim_.now_ns());
+  const auto path = dir_ / "summary.yaml";
+  std::ofstream out(path);
+  if (!out) throw Error("cannot write output file", {path.string(), 0, "", -1});
+  out << std::setprecision(6);
+  out << "scene: " << sim_.scene().name << "\n"
+      << "scene_file: " << sim_.scene().file.string() << "\n"
+      << "simulated_time_s: " << sim_s << "\n"
+      << "wall_time_s: " << wall_s << "\n"
+      << "realtime_factor: " << (wall_s > 0 ? sim_s / wall_s : 0.0) << "\n"
+      << "recorded_steps: " << rows_ << "\n"
+      << "peak_tool_force_N: " << peak_force_N_ << "\n"
+      << "tool_commands: {accepted: " << commands_accepted << ", rejected: " << commands_rejected << "}\n"
+      << "rate_groups:\n";
+  const sim::Scheduler& scheduler = sim_.scheduler();
+  for (int id = 0; id < scheduler.num_groups(); ++id) {
+    const sim::GroupStats g = scheduler.stats(id);
+    out << "  " << scheduler.group_name(id) << ": {rate_Hz: " << scheduler.group_rate(id).Hz() << ", steps: " << g.steps
+        << ", mean_ms: " << g.mean_wall_s * 1e3 << ", p99_ms: " << g.p99_wall_s * 1e3
+        << ", max_ms: " << g.max_wall_s * 1e3 << "}\n";
+  }
+}
+
+}  // namespace tessera::world

@@ -1,0 +1,128 @@
+#include "tessera/world/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "tessera/common/error.hpp"
+#include "tessera/sim/state_hash.hpp"
+
+namespace tessera::world {
+
+Simulation::Simulation(scene::SceneFile scene, const Registry& registry)
+    : scene_(std::move(scene)) {
+  BuildContext context{&scene_, nullptr, nullptr};
+  for (const auto& spec : scene_.components) {
+    if (spec.slot == "tissue") {
+      tissue_ = registry.build<tissue::DeformableBody>(spec, context);
+      context.tissue = tissue_.get();
+    } else if (spec.slot == "tool") {
+      tool_ = registry.build<ToolSetup>(spec, context);
+      context.tool = tool_.get();
+    } else if (spec.slot == "contact") {
+      contact_ = registry.build<ContactModel>(spec, context);
+    } else {
+      spec.params.fail("type", "the '" + spec.slot + "' slot is not available in this build");
+    }
+  }
+  reset();
+}
+
+// One scheduler group per rate group that steps something; faster groups first so that at a shared
+// tick the tool and contact update before the tissue step consumes their forces.
+std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
+  auto scheduler = std::make_unique<sim::Scheduler>();
+  std::vector<scene::RateGroupSpec> groups = scene_.rates;
+  std::stable_sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) { return a.rate_Hz > b.rate_Hz; });
+  for (const auto& g : groups) {
+    const bool steps_tissue = tissue_ && scene_.find("tissue")->rate_group == g.name;
+    const bool steps_tool = tool_ && scene_.find("tool")->rate_group == g.name;
+    const bool steps_contact = contact_ && scene_.find("contact")->rate_group == g.name;
+    if (g.name != "main" && !steps_tissue && !steps_tool && !steps_contact) continue;
+    const int id = scheduler->add_group(g.name, g.rate_Hz, [this, steps_tissue, steps_tool, steps_contact](sim::TimeNs, double dt_s) {
+      if (steps_tool) update_tool(dt_s);
+      if (steps_contact) update_contact();
+      if (steps_tissue) tissue_->step(dt_s);
+    });
+    if (g.name == "main") scheduler->set_main_group(id);
+  }
+  return scheduler;
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::step(int n_main_steps) { scheduler_->step(n_main_steps); }
+
+sim::TimeNs Simulation::now_ns() const { return scheduler_->now_ns(); }
+
+double Simulation::main_dt_s() const { return 1.0 / scene_.rate_Hz("main"); }
+
+void Simulation::reset() {
+  scheduler_ = make_scheduler();
+  if (tissue_) tissue_->reset();
+  tool_state_ = collide::ToolState{};
+  if (tool_) {
+    tool_state_.T_world_tool = tool_->T_world_tool_initial;
+    T_world_tool_command_ = tool_->T_world_tool_initial;
+  }
+  contact_result_ = collide::ContactResult{};
+  if (tissue_) contact_result_.node_force_N.setZero(3, tissue_->positions_m().cols());
+}
+
+void Simulation::command_tool_pose(const Eigen::Isometry3d& T_world_tool) {
+  if (!tool_) throw Error("the scene has no tool to command", {scene_.file.string(), 0, "components.tool", -1});
+  if (!T_world_tool.matrix().allFinite()) throw Error("tool pose is not finite", {"", 0, "pose", -1});
+  const Eigen::Matrix3d R = T_world_tool.linear();
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
+    throw Error("tool rotation is not a proper rotation", {"", 0, "pose.orientation", -1});
+  T_world_tool_command_ = T_world_tool;
+}
+
+const collide::ToolModel& Simulation::tool() const {
+  if (!tool_) throw Error("the scene has no tool", {scene_.file.string(), 0, "components.tool", -1});
+  return tool_->model;
+}
+
+const collide::ToolState& Simulation::tool_state() const { return tool_state_; }
+
+ToolWrench Simulation::tool_wrench() const {
+  ToolWrench w;
+  const Eigen::Matrix3d R_tool_world = tool_state_.T_world_tool.linear().transpose();
+  w.force_N = R_tool_world * contact_result_.force_on_tool_world_N;
+  w.torque_Nm = R_tool_world * contact_result_.torque_on_tool_world_Nm;
+  w.num_contacts = contact_result_.num_contacts;
+  w.max_penetration_m = contact_result_.max_penetration_m;
+  return w;
+}
+
+// The tool jumps to the latest command; its velocity is the finite difference over this update
+// (what the contact damping needs).
+void Simulation::update_tool(double dt_s) {
+  const Eigen::Isometry3d& T0 = tool_state_.T_world_tool;
+  const Eigen::Isometry3d& T1 = T_world_tool_command_;
+  tool_state_.velocity_world_m_s = (T1.translation() - T0.translation()) / dt_s;
+  const Eigen::AngleAxisd dR(T1.linear() * T0.linear().transpose());
+  tool_state_.angular_velocity_world_rad_s = dR.axis() * (dR.angle() / dt_s);
+  tool_state_.T_world_tool = T1;
+}
+
+void Simulation::update_contact() {
+  contact_->compute(tool_->model, tool_state_, *tissue_, &contact_result_);
+  tissue_->set_external_forces(contact_result_.node_force_N);
+}
+
+std::uint64_t Simulation::state_hash() const {
+  sim::StateHasher h;
+  h.add(static_cast<std::int64_t>(now_ns()));
+  if (tissue_) {
+    h.add(tissue_->positions_m());
+    h.add(tissue_->velocities_m_s());
+  }
+  h.add(tool_state_.T_world_tool.matrix());
+  h.add(tool_state_.velocity_world_m_s);
+  h.add(contact_result_.node_force_N);
+  h.add(contact_result_.force_on_tool_world_N);
+  return h.digest();
+}
+
+}  // namespace tessera::world

@@ -1,0 +1,33 @@
+# The default scene: a soft tissue block (corotational FEM) on a fixed base, probed by a rigid sphere
+# whose pose comes from tessera/probe/pose_cmd (data/bags/probe_press.bag in the demo).
+scene: tissue_probe
+description: soft tissue block probed by a rigid sphere, node-penalty contact at the haptic rate
+world_frame: world
+rates_Hz:
+  main: 500      # tissue step
+  haptic: 1000   # tool update and contact force
+components:
+  tissue:
+    type: corotational_fem
+    rate: main
+    mesh: ../meshes/soft_block.msh      # 0.04 x 0.04 x 0.02 m, bottom face at z = 0
+    young_modulus_Pa: 5000              # soft tissue, order of liver parenchyma
+    poisson_ratio: 0.45
+    density_kg_m3: 1000
+    rayleigh_alpha_1_s: 2.0
+    rayleigh_beta_s: 0.005
+    gravity_m_s2: [0, 0, -9.81]
+    fixed_below_z_m: 0.0005             # the bottom face is glued to the table
+    integrator: implicit_euler
+    solver: ldlt
+  tool:
+    type: sphere_tool
+    rate: haptic
+    frame_id: probe
+    radius_m: 0.005
+    initial_position_m: [0.015, 0.02, 0.03]
+  contact:
+    type: node_penalty
+    rate: haptic
+    stiffness_N_m: 200
+    damping_N_s_m: 0.2

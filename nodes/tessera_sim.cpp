@@ -1,0 +1,231 @@
+// tessera_sim — the ROS adapter of tessera::world::Simulation. No physics here.
+//
+// Parameters (private):
+//   ~scene          path of the scene file (required)
+//   ~start_paused   start paused, waiting for ~unpause or ~step (default false)
+//   ~realtime_factor  simulated seconds per wall second when running (default 1.0; 0 = as fast as possible)
+//   ~duration_s     stop (and exit 0) after this much simulated time, 0 = run until shut down
+//   ~output_dir     if set: wrench.csv (every main step) and summary.yaml (at exit) are written there
+// Topics: subscribes  tessera/<tool>/pose_cmd  (geometry_msgs/PoseStamped, frame = the scene's world frame)
+//         publishes   tessera/<tool>/wrench    (geometry_msgs/WrenchStamped, in the tool frame, each main step)
+//                     tessera/<tool>/pose      (geometry_msgs/PoseStamped, the tool pose the simulation uses)
+//                     /clock (rosgraph_msgs/Clock, simulated time), tf2 world_frame → <tool>
+// Services: ~pause, ~unpause, ~reset (std_srvs/Empty), ~step (tessera/Step: N main steps, then paused)
+// Bad pose messages (NaN, non-unit quaternion, unknown frame) are rejected with a warning (throttled per field);
+// the last good command is kept.
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Clock.h>
+#include <std_srvs/Empty.h>
+#include <tessera/Step.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "tessera/common/error.hpp"
+#include "tessera/world/recorder.hpp"
+#include "tessera/world/simulation.hpp"
+#include "tessera/world/tool_command.hpp"
+
+namespace {
+
+using tessera::world::Simulation;
+
+ros::Time to_ros(tessera::sim::TimeNs t_ns) {
+  ros::Time t;
+  t.fromNSec(static_cast<std::uint64_t>(t_ns));
+  return t;
+}
+
+class SimNode {
+ public:
+  SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, std::unique_ptr<Simulation> sim)
+      : sim_(std::move(sim)) {
+    paused_ = pnh.param("start_paused", false);
+    realtime_factor_ = pnh.param("realtime_factor", 1.0);
+    duration_s_ = pnh.param("duration_s", 0.0);
+    const std::string output_dir = pnh.param("output_dir", std::string());
+    if (!output_dir.empty()) recorder_ = std::make_unique<tessera::world::Recorder>(output_dir, *sim_);
+
+    clock_pub_ = nh.advertise<rosgraph_msgs::Clock>("/clock", 10);
+    if (sim_->has_tool()) {
+      const std::string tool = sim_->tool().name;
+      wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("tessera/" + tool + "/wrench", 100);
+      pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("tessera/" + tool + "/pose", 100);
+      pose_sub_ = nh.subscribe("tessera/" + tool + "/pose_cmd", 100, &SimNode::on_pose, this);
+    }
+    services_.push_back(pnh.advertiseService("pause", &SimNode::on_pause, this));
+    services_.push_back(pnh.advertiseService("unpause", &SimNode::on_unpause, this));
+    services_.push_back(pnh.advertiseService("reset", &SimNode::on_reset, this));
+    services_.push_back(pnh.advertiseService("step", &SimNode::on_step, this));
+    publish();
+  }
+
+  // Paces main steps against the wall clock until shutdown or ~duration_s.
+  void run() {
+    const double dt_s = sim_->main_dt_s();
+    auto next = std::chrono::steady_clock::now();
+    while (ros::ok()) {
+      if (paused_) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        next = std::chrono::steady_clock::now();
+        continue;
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        advance(1);
+      }
+      if (duration_s_ > 0 && tessera::sim::ns_to_seconds(sim_->now_ns()) >= duration_s_ - 1e-12) break;
+      if (realtime_factor_ > 0) {
+        next += std::chrono::nanoseconds(static_cast<std::int64_t>(dt_s / realtime_factor_ * 1e9));
+        std::this_thread::sleep_until(next);
+      }
+    }
+    if (recorder_) recorder_->write_summary(accepted_, rejected_);
+  }
+
+ private:
+  // Steps, records and publishes; a failing step is logged and pauses the simulation.
+  void advance(int n) {
+    try {
+      for (int i = 0; i < n; ++i) {
+        sim_->step(1);
+        if (recorder_) recorder_->record(*sim_);
+      }
+    } catch (const tessera::Error& e) {
+      ROS_ERROR("tessera_sim: step failed, pausing: %s", e.what());
+      paused_ = true;
+    }
+    publish();
+  }
+
+  void publish() {
+    const ros::Time stamp = to_ros(sim_->now_ns());
+    rosgraph_msgs::Clock clock;
+    clock.clock = stamp;
+    clock_pub_.publish(clock);
+    if (!sim_->has_tool()) return;
+    const auto w = sim_->tool_wrench();
+    geometry_msgs::WrenchStamped msg;
+    msg.header.stamp = stamp;
+    msg.header.frame_id = sim_->tool().name;
+    msg.wrench.force.x = w.force_N.x();
+    msg.wrench.force.y = w.force_N.y();
+    msg.wrench.force.z = w.force_N.z();
+    msg.wrench.torque.x = w.torque_Nm.x();
+    msg.wrench.torque.y = w.torque_Nm.y();
+    msg.wrench.torque.z = w.torque_Nm.z();
+    wrench_pub_.publish(msg);
+
+    const Eigen::Isometry3d& T = sim_->tool_state().T_world_tool;
+    const Eigen::Quaterniond q(T.linear());
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = stamp;
+    tf.header.frame_id = sim_->scene().world_frame;
+    tf.child_frame_id = sim_->tool().name;
+    tf.transform.translation.x = T.translation().x();
+    tf.transform.translation.y = T.translation().y();
+    tf.transform.translation.z = T.translation().z();
+    tf.transform.rotation.w = q.w();
+    tf.transform.rotation.x = q.x();
+    tf.transform.rotation.y = q.y();
+    tf.transform.rotation.z = q.z();
+    tf_.sendTransform(tf);
+    geometry_msgs::PoseStamped pose;
+    pose.header = tf.header;
+    pose.pose.position.x = tf.transform.translation.x;
+    pose.pose.position.y = tf.transform.translation.y;
+    pose.pose.position.z = tf.transform.translation.z;
+    pose.pose.orientation = tf.transform.rotation;
+    pose_pub_.publish(pose);
+  }
+
+  void on_pose(const geometry_msgs::PoseStamped::ConstPtr& msg) {
+    const auto& p = msg->pose.position;
+    const auto& o = msg->pose.orientation;
+    try {
+      const Eigen::Isometry3d T = tessera::world::validate_pose_command(
+          {p.x, p.y, p.z}, Eigen::Quaterniond(o.w, o.x, o.y, o.z), msg->header.frame_id, sim_->scene().world_frame);
+      std::lock_guard<std::mutex> lock(mutex_);
+      sim_->command_tool_pose(T);
+      ++accepted_;
+    } catch (const tessera::Error& e) {
+      ++rejected_;
+      // Throttled per offending field, so one kind of bad input cannot hide another.
+      const ros::WallTime now = ros::WallTime::now();
+      ros::WallTime& last = last_warning_[e.context().field];
+      if (last.isZero() || (now - last).toSec() >= 1.0) {
+        last = now;
+        ROS_WARN("tessera_sim: rejected tool pose (keeping the last good one): %s", e.what());
+      }
+    }
+  }
+
+  bool on_pause(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    paused_ = true;
+    return true;
+  }
+  bool on_unpause(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    paused_ = false;
+    return true;
+  }
+  bool on_reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    sim_->reset();
+    publish();
+    return true;
+  }
+  bool on_step(tessera::Step::Request& req, tessera::Step::Response& res) {
+    paused_ = true;
+    std::lock_guard<std::mutex> lock(mutex_);
+    advance(static_cast<int>(req.steps));
+    res.success = true;
+    res.sim_time_ns = sim_->now_ns();
+    return true;
+  }
+
+  std::unique_ptr<Simulation> sim_;
+  std::unique_ptr<tessera::world::Recorder> recorder_;
+  std::mutex mutex_;
+  std::atomic<bool> paused_{false};
+  double realtime_factor_ = 1.0;
+  double duration_s_ = 0.0;
+  long accepted_ = 0, rejected_ = 0;
+  std::map<std::string, ros::WallTime> last_warning_;
+  ros::Publisher clock_pub_, wrench_pub_, pose_pub_;
+  ros::Subscriber pose_sub_;
+  std::vector<ros::ServiceServer> services_;
+  tf2_ros::TransformBroadcaster tf_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "tessera_sim");
+  ros::NodeHandle nh, pnh("~");
+  std::string scene_path;
+  if (!pnh.getParam("scene", scene_path)) {
+    ROS_FATAL("tessera_sim: the private parameter ~scene (path of a scene file) is required");
+    return 1;
+  }
+  std::unique_ptr<Simulation> sim;
+  try {
+    sim = std::make_unique<Simulation>(tessera::scene::load_scene_file(scene_path), tessera::world::builtin_registry());
+  } catch (const tessera::Error& e) {
+    ROS_FATAL("tessera_sim: %s", e.what());
+    return 1;
+  }
+  SimNode node(nh, pnh, std::move(sim));
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  node.run();
+  spinner.stop();
+  return 0;
+}

@@ -1,0 +1,165 @@
+// rostest: tessera_sim's published wrench equals the core Simulation's for the same commands, and
+// bad pose messages are rejected without disturbing the last good command.
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/WrenchStamped.h>
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <rosgraph_msgs/Log.h>
+#include <tessera/Step.h>
+
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "tessera/world/simulation.hpp"
+#include "tessera/world/tool_command.hpp"
+
+namespace {
+
+struct Inbox {
+  std::mutex mutex;
+  geometry_msgs::WrenchStamped wrench;
+  geometry_msgs::PoseStamped pose;
+  std::vector<std::string> warnings;
+};
+
+Inbox inbox;
+
+void on_wrench(const geometry_msgs::WrenchStamped::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.wrench = *m;
+}
+void on_pose(const geometry_msgs::PoseStamped::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.pose = *m;
+}
+void on_log(const rosgraph_msgs::Log::ConstPtr& m) {
+  if (m->name != "/tessera_sim" || m->level != rosgraph_msgs::Log::WARN) return;
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.warnings.push_back(m->msg);
+}
+
+// Calls ~step(n) and waits for the wrench and pose stamped with the new simulation time.
+std::int64_t step(ros::ServiceClient& client, unsigned n) {
+  tessera::Step srv;
+  srv.request.steps = n;
+  EXPECT_TRUE(client.call(srv));
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  while (ros::WallTime::now() < deadline) {
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      if (static_cast<std::int64_t>(inbox.wrench.header.stamp.toNSec()) == srv.response.sim_time_ns &&
+          static_cast<std::int64_t>(inbox.pose.header.stamp.toNSec()) == srv.response.sim_time_ns)
+        return srv.response.sim_time_ns;
+    }
+    ros::WallDuration(0.005).sleep();
+  }
+  ADD_FAILURE() << "no wrench/pose published for t = " << srv.response.sim_time_ns << " ns";
+  return srv.response.sim_time_ns;
+}
+
+bool wait_for_warning(const std::string& needle) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  while (ros::WallTime::now() < deadline) {
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      for (const auto& w : inbox.warnings)
+        if (w.find(needle) != std::string::npos) return true;
+    }
+    ros::WallDuration(0.01).sleep();
+  }
+  return false;
+}
+
+geometry_msgs::PoseStamped last_bag_pose(const std::string& bag_path) {
+  rosbag::Bag bag(bag_path, rosbag::bagmode::Read);
+  geometry_msgs::PoseStamped last;
+  for (const auto& m : rosbag::View(bag)) {
+    const auto p = m.instantiate<geometry_msgs::PoseStamped>();
+    if (p) last = *p;
+  }
+  return last;
+}
+
+TEST(TesseraSim, PublishedWrenchMatchesCoreAndBadPosesAreRejected) {
+  ros::NodeHandle nh, pnh("~");
+  std::string scene_path, bag_path;
+  ASSERT_TRUE(pnh.getParam("scene", scene_path));
+  ASSERT_TRUE(pnh.getParam("bag", bag_path));
+  const geometry_msgs::PoseStamped commanded = last_bag_pose(bag_path);
+
+  ros::Subscriber ws = nh.subscribe("tessera/probe/wrench", 100, on_wrench);
+  ros::Subscriber ps = nh.subscribe("tessera/probe/pose", 100, on_pose);
+  ros::Subscriber ls = nh.subscribe("/rosout", 100, on_log);
+  ros::Publisher bad = nh.advertise<geometry_msgs::PoseStamped>("tessera/probe/pose_cmd", 10);
+  ros::ServiceClient step_client = nh.serviceClient<tessera::Step>("tessera_sim/step");
+  ASSERT_TRUE(step_client.waitForExistence(ros::Duration(30.0)));
+
+  // Step one main step at a time until the bag's pose has reached the simulation: the step at which
+  // it first shows is the step before which the command arrived.
+  int steps_before_command = -1;
+  for (int i = 0; i < 5000 && steps_before_command < 0; ++i) {
+    step(step_client, 1);
+    std::lock_guard<std::mutex> l(inbox.mutex);
+    if (std::fabs(inbox.pose.pose.position.z - commanded.pose.position.z) < 1e-12) steps_before_command = i;
+  }
+  ASSERT_GE(steps_before_command, 0) << "the bag's tool pose never reached tessera_sim";
+
+  // Bad commands: each must be rejected with a warning naming what is wrong.
+  while (bad.getNumSubscribers() == 0) ros::WallDuration(0.01).sleep();
+  geometry_msgs::PoseStamped nan_pose = commanded;
+  nan_pose.pose.position.x = std::numeric_limits<double>::quiet_NaN();
+  bad.publish(nan_pose);
+  EXPECT_TRUE(wait_for_warning("position is not finite"));
+  geometry_msgs::PoseStamped skewed = commanded;
+  skewed.pose.orientation.w = 0.5;
+  bad.publish(skewed);
+  EXPECT_TRUE(wait_for_warning("has norm 0.5"));
+  geometry_msgs::PoseStamped elsewhere = commanded;
+  elsewhere.header.frame_id = "camera";
+  bad.publish(elsewhere);
+  EXPECT_TRUE(wait_for_warning("unknown frame 'camera'"));
+
+  const int more_steps = 100;
+  const std::int64_t t_ns = step(step_client, more_steps);
+
+  // The same run in-process.
+  tessera::world::Simulation sim(tessera::scene::load_scene_file(scene_path), tessera::world::builtin_registry());
+  sim.step(steps_before_command);
+  const auto& q = commanded.pose.orientation;
+  const auto& p = commanded.pose.position;
+  sim.command_tool_pose(tessera::world::validate_pose_command({p.x, p.y, p.z}, Eigen::Quaterniond(q.w, q.x, q.y, q.z),
+                                                              commanded.header.frame_id, "world"));
+  sim.step(1 + more_steps);
+  ASSERT_EQ(sim.now_ns(), t_ns);
+  const auto expected = sim.tool_wrench();
+  ASSERT_GT(expected.num_contacts, 0) << "the probe should be pressed into the block";
+  ASSERT_GT(expected.force_N.z(), 0.01) << "the block should push the probe up";
+
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  const auto& f = inbox.wrench.wrench.force;
+  const auto& tq = inbox.wrench.wrench.torque;
+  EXPECT_EQ(inbox.wrench.header.frame_id, "probe");
+  const double tol = 1e-12 * expected.force_N.norm();
+  EXPECT_NEAR(f.x, expected.force_N.x(), tol);
+  EXPECT_NEAR(f.y, expected.force_N.y(), tol);
+  EXPECT_NEAR(f.z, expected.force_N.z(), tol);
+  EXPECT_NEAR(tq.x, expected.torque_Nm.x(), 1e-12);
+  EXPECT_NEAR(tq.y, expected.torque_Nm.y(), 1e-12);
+  EXPECT_NEAR(tq.z, expected.torque_Nm.z(), 1e-12);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "sim_wrench_test");
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  const int rc = RUN_ALL_TESTS();
+  spinner.stop();
+  return rc;
+}
