@@ -43,6 +43,9 @@ Rate Rate::from_Hz(double rate_Hz, const std::string& field) {
 }
 
 TimeNs Rate::tick_ns(std::int64_t k) const {
+  // Fast path in 64 bits while k · 10⁹ · den fits (k < 9.2e9 / den, e.g. 106 days at 1 kHz).
+  if (k >= 0 && k <= std::numeric_limits<std::int64_t>::max() / (kNsPerSecond * den_))
+    return k * kNsPerSecond * den_ / num_;
   const Wide t = Wide(k) * kNsPerSecond * den_ / num_;
   // Saturate: "never" (TimeNs max) is a valid horizon and the tick after it must not wrap.
   return t > Wide(std::numeric_limits<TimeNs>::max()) ? std::numeric_limits<TimeNs>::max()
