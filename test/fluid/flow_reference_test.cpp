@@ -22,6 +22,7 @@ TEST(Poiseuille, SteadyProfileMatchesParabolaWithinTwoPercent) {
   const double h = 1e-3, H = nf * h, U = 1e-3;
   StableFluidsModel m = accurate(planar(nx, nf + 2, h));
   m.viscosity_Pa_s = 1e-2;  // ν = 1e-5 m²/s, diffusion time H²/ν = 25.6 s
+  m.incremental_pressure = true;  // steady state free of the splitting slip at νΔt/h² = 10
   m.advection = Advection::kMacCormack;
   CellMask mask(m.grid.num_cells(), 0);
   for (int j = 1; j <= nf; ++j)
@@ -61,6 +62,7 @@ TEST(LidDrivenCavity, Re100CentreLinesMatchGhiaWithinFivePercent) {
   m.viscosity_Pa_s = U * L / 100.0;
   m.advection = Advection::kMacCormack;
   m.backtrace = Backtrace::kRK2;
+  m.incremental_pressure = true;
   StableFluids f(m, testing::framed(m.grid));
   for (int i = 1; i <= N; ++i) f.set_wall_velocity(i, N + 1, 0, {U, 0, 0});
   const double dt = h / U;

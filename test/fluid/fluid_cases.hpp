@@ -3,6 +3,7 @@
 
 #include <Eigen/Core>
 
+#include "tessera/common/error.hpp"
 #include "tessera/fluid/stable_fluids.hpp"
 
 namespace tessera::fluid::testing {

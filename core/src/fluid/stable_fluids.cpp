@@ -763,9 +763,10 @@ FluidStepReport StableFluids::step(double dt_s) {
     const double area = std::max(kPi * model_.inflow_radius_m * model_.inflow_radius_m, h * h);
     const Eigen::Vector3d jet = (q_in / area) * axis;
     for (int n : w.inflow) {
-      for (int a = 0; a < 3; ++a)
-        for (int m : {n, n + g.stride(a)})
-          if (w.face[a][m] == kActive) state_.velocity_m_s[a][m] = jet[a];
+      if (q_in != 0.0)
+        for (int a = 0; a < 3; ++a)
+          for (int m : {n, n + g.stride(a)})
+            if (w.face[a][m] == kActive) state_.velocity_m_s[a][m] = jet[a];
       state_.source_1_s[n] += q_in / (cell_volume * w.inflow.size());
     }
     for (int n : w.outflow) state_.source_1_s[n] -= q_out / (cell_volume * w.outflow.size());
@@ -853,7 +854,8 @@ FluidStepReport StableFluids::step(double dt_s) {
   }
 
   // Debris: exact drag relaxation for a frozen fluid velocity, v ← u + a τ + (v − u − a τ) e^(−Δt/τ),
-  // a = g (1 − ρ/ρ_p) buoyancy; particles that would enter a wall stay where they are, at rest.
+  // a = g (1 − ρ/ρ_p) buoyancy; a particle whose step would enter a wall stops at the farthest of
+  // the step fractions 1/2, 1/4, …, 1/256 that stays in fluid, at rest.
   {
     const double tau = model_.particle_relaxation_s, decay = std::exp(-dt_s / tau);
     const Eigen::Vector3d buoy = model_.gravity_m_s2 * (1.0 - model_.density_kg_m3 / model_.particle_density_kg_m3);
@@ -864,14 +866,20 @@ FluidStepReport StableFluids::step(double dt_s) {
     for (int p = 0; p < np; ++p) {
       const Eigen::Vector3d uf = sample_velocity(g, state_.velocity_m_s, g.to_grid(x.col(p)));
       const Eigen::Vector3d vn = uf + buoy * tau + (v.col(p) - uf - buoy * tau) * decay;
+      auto in_fluid = [&](const Eigen::Vector3d& xq) {
+        const Eigen::Vector3d X = g.to_grid(xq);
+        const int i = static_cast<int>(std::floor(X.x())), j = static_cast<int>(std::floor(X.y())),
+                  k = static_cast<int>(std::floor(X.z()));
+        return g.contains_cell(i, j, k) && state_.cell[g.index(i, j, k)] == kFluid;
+      };
       const Eigen::Vector3d xn = x.col(p) + dt_s * vn;
-      const Eigen::Vector3d X = g.to_grid(xn);
-      const Eigen::Vector3i c(static_cast<int>(std::floor(X.x())), static_cast<int>(std::floor(X.y())),
-                              static_cast<int>(std::floor(X.z())));
-      if (g.contains_cell(c.x(), c.y(), c.z()) && state_.cell[g.index(c.x(), c.y(), c.z())] == kFluid) {
+      if (in_fluid(xn)) {
         x.col(p) = xn;
         v.col(p) = vn;
       } else {
+        double frac = 0.5;
+        for (int level = 0; level < 8 && !in_fluid(x.col(p) + frac * dt_s * vn); ++level) frac *= 0.5;
+        if (in_fluid(x.col(p) + frac * dt_s * vn)) x.col(p) += frac * dt_s * vn;
         v.col(p).setZero();
       }
     }

@@ -68,8 +68,10 @@ struct StableFluidsModel {
   // projection methods for incompressible flows", eq. 3.8): the force step also applies the last
   // pressure gradient, −Δt∇pⁿ/ρ, and the projection solves for the increment. Without it the split
   // scheme's steady state carries a wall slip of order (1 + H²/(12νΔt))⁻¹ U (≈ 10 % in a channel at
-  // νΔt/h² = 2.5); with it a steady flow is a fixed point of the step for any Δt.
-  bool incremental_pressure = true;
+  // νΔt/h² = 2.5, < 0.5 % for saline in a 1 cm cavity at 30 ms); with it a steady flow is a fixed
+  // point of the step for any Δt. Off by default: advecting the old pressure gradient at CFL ≫ 1 can
+  // feed energy into the flow, while plain projection never increases the kinetic energy.
+  bool incremental_pressure = false;
   WallSlip wall = WallSlip::kNoSlip;
   // Grid-box faces normal to axis a are free-slip instead of `wall` (2-D cases: nz = 1, slip z).
   std::array<bool, 3> slip_box_faces{false, false, false};
