@@ -3,18 +3,22 @@
 //  1. Single-thread overhead per tick: empty callbacks at 1000/250/30 Hz (and 8 groups) advanced
 //     through simulated time as fast as possible; wall time / callbacks.
 //  2. Threaded lock-step throughput: the same groups on their own threads, callbacks per second.
-//  3. Real time: a 1 kHz group (plus a 30 Hz group with ~2 ms of work, like a renderer) paced by the
+//  3. MeetingPoint with groups of (2, 4, 1) empty workers (spec §8.1 layout): time per cycle.
+//  4. Real time: a 1 kHz group (plus a 30 Hz group with ~2 ms of work, like a renderer) paced by the
 //     wall clock for --seconds; achieved rate, p99 period jitter, overruns, skipped ticks.
 //
 // Usage: bench_sim_scheduler [--seconds S] [--real-time-factor F]
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
+#include <memory>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "tessera/common/error.hpp"
 #include "tessera/sim/scheduler.hpp"
+#include "tessera/sim/sync.hpp"
 
 using namespace tessera::sim;
 
@@ -57,6 +61,18 @@ void lock_step_threads(double sim_seconds) {
               calls, wall_s(a, b), 1e6 * wall_s(a, b) / static_cast<double>(calls), sim_seconds / wall_s(a, b));
 }
 
+void meeting_point_cycles(int cycles) {
+  MeetingPoint mp({2, 4, 1});
+  std::vector<std::unique_ptr<SynchronizedThread>> workers;
+  for (int g = 0; g < mp.num_groups(); ++g)
+    for (int i = 0; i < mp.group_size(g); ++i) workers.push_back(std::make_unique<SynchronizedThread>(mp, g, [] {}));
+  const auto a = std::chrono::steady_clock::now();
+  for (int c = 0; c < cycles; ++c) mp.cycle();
+  const auto b = std::chrono::steady_clock::now();
+  std::printf("meeting point (2, 4, 1) on %u hardware threads: %d cycles, %.2f us per cycle\n",
+              std::thread::hardware_concurrency(), cycles, 1e6 * wall_s(a, b) / cycles);
+}
+
 void real_time(double seconds, double rtf) {
   Scheduler s;
   const int haptic = s.add_group("haptic", 1000.0, [](TimeNs, double) {});
@@ -97,6 +113,7 @@ int main(int argc, char** argv) {
     single_thread_overhead(3, 1000.0);
     single_thread_overhead(8, 200.0);
     lock_step_threads(20.0);
+    meeting_point_cycles(5000);
     real_time(seconds, rtf);
   } catch (const tessera::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

@@ -275,6 +275,30 @@ TEST(Scheduler, ExceptionInAGroupThreadIsRethrownByWait) {
   }
 }
 
+TEST(Scheduler, CallbacksMayOnlyRequestAStop) {
+  Scheduler single;
+  single.add_group("main", 100.0, [&](TimeNs, double) { single.advance_to(kNsPerSecond); });
+  EXPECT_THROW(single.advance_to(kNsPerSecond), Error);  // re-entry would recurse
+  EXPECT_EQ(single.stats(0).steps, 0);
+
+  Scheduler blocking;
+  blocking.add_group("main", 100.0, [&](TimeNs, double) { blocking.stop(); });
+  blocking.start({Pacing::kLockStep});
+  EXPECT_THROW(blocking.wait(), Error);  // stop() inside a callback would join its own thread
+
+  Scheduler s;
+  std::atomic<TimeNs> last{-1};
+  s.add_group("main", 1000.0, [&](TimeNs t, double) {
+    last = t;
+    if (t == 100000000) s.request_stop();
+  });
+  s.add_group("vision", 30.0, [](TimeNs, double) {});
+  s.start({Pacing::kLockStep});
+  s.wait();  // returns because the callback asked for it
+  EXPECT_FALSE(s.running());
+  EXPECT_EQ(last.load(), 100000000);  // the main group exits right after the requesting tick
+}
+
 // Threads stop cleanly mid-run (bounded by joins, not sleeps) and the single-thread mode then
 // carries on: every group's ticks form one gap-free sequence.
 TEST(Scheduler, StopPauseResumeAndContinueSingleThreaded) {

@@ -31,6 +31,15 @@ struct Window {
   }
 };
 
+// The scheduler whose callback the current thread is running, if any.
+thread_local const void* t_in_callback_of = nullptr;
+
+struct CallbackScope {
+  explicit CallbackScope(const void* scheduler) : previous(t_in_callback_of) { t_in_callback_of = scheduler; }
+  ~CallbackScope() { t_in_callback_of = previous; }
+  const void* previous;
+};
+
 double seconds(std::chrono::steady_clock::duration d) {
   return std::chrono::duration<double>(d).count();
 }
@@ -74,8 +83,14 @@ void Scheduler::require_idle(const char* what) const {
   if (running_.load()) throw Error(std::string(what) + " while group threads are running", {"", 0, "scheduler", -1});
 }
 
+void Scheduler::require_outside_callback(const char* what) const {
+  if (t_in_callback_of == this || advancing_)
+    throw Error(std::string(what) + " called from inside a rate-group callback", {"", 0, "scheduler", -1});
+}
+
 int Scheduler::add_group(std::string name, double rate_Hz, GroupStep step) {
   require_idle("add_group");
+  require_outside_callback("add_group");
   if (name.empty()) throw Error("a rate group needs a name", {"", 0, "name", num_groups()});
   for (const auto& g : groups_)
     if (g->name == name) throw Error("rate group '" + name + "' is already registered", {"", 0, "name", num_groups()});
@@ -164,6 +179,7 @@ GroupStats Scheduler::stats(int id) const {
 
 void Scheduler::advance_to(TimeNs t_end_ns) {
   require_idle("advance_to");
+  require_outside_callback("advance_to");
   if (t_end_ns < now_ns_)
     throw Error("cannot advance to " + std::to_string(t_end_ns) + " ns, before the current time " +
                     std::to_string(now_ns_) + " ns",
@@ -175,7 +191,14 @@ void Scheduler::advance_to(TimeNs t_end_ns) {
       if (g->k < g->k_end && (next == nullptr || g->next_t_ns < next->next_t_ns)) next = g.get();
     if (next == nullptr) break;
     const Clock::time_point start = Clock::now();
-    next->step(next->next_t_ns, next->rate.period_s());
+    advancing_ = true;
+    try {
+      next->step(next->next_t_ns, next->rate.period_s());
+    } catch (...) {
+      advancing_ = false;
+      throw;
+    }
+    advancing_ = false;
     record(*next, next->next_t_ns, 1, start, Clock::now(), false);
     ++next->k;
     next->next_t_ns = next->rate.tick_ns(next->k);
@@ -221,6 +244,7 @@ bool Scheduler::all_done() const {
 }
 
 void Scheduler::start(const ThreadedRun& run) {
+  require_outside_callback("start");
   std::lock_guard<std::mutex> control(control_mutex_);
   require_idle("start");
   if (groups_.empty()) throw Error("the scheduler has no rate groups to run", {"", 0, "groups", -1});
@@ -247,6 +271,7 @@ void Scheduler::start(const ThreadedRun& run) {
 void Scheduler::thread_loop(int id) {
   Group& g = *groups_[static_cast<std::size_t>(id)];
   const bool real_time = run_.pacing == Pacing::kRealTime;
+  const CallbackScope scope(this);
   std::unique_lock<std::mutex> lock(mutex_);
   while (!stop_requested_) {
     if (paused_ || g.k >= g.k_end) {
@@ -331,6 +356,7 @@ void Scheduler::rethrow_once() {
 }
 
 void Scheduler::wait() {
+  require_outside_callback("wait");
   if (!running_.load()) {
     rethrow_once();
     return;
@@ -344,11 +370,21 @@ void Scheduler::wait() {
 }
 
 void Scheduler::stop() {
+  require_outside_callback("stop");
   join_threads();
   rethrow_once();
 }
 
+void Scheduler::request_stop() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_requested_ = true;
+  }
+  cv_.notify_all();
+}
+
 void Scheduler::pause() {
+  require_outside_callback("pause");
   std::unique_lock<std::mutex> lock(mutex_);
   if (!running_.load()) return;
   if (!paused_) {

@@ -106,10 +106,15 @@ class Scheduler {
   // Every group finishes its current callback and exits; joins. Rethrows a callback's exception
   // (once). No effect if no threads run.
   void stop();
+  // Asks every group to exit after its current callback and returns at once; wait() then returns.
+  // The one control call a group callback may make (e.g. when its scenario has ended).
+  void request_stop();
   // Blocks until no callback is running and none will start before resume(). In real-time mode the
   // time spent paused is taken out of the wall clock, so no ticks are skipped because of it.
   void pause();
   void resume();
+  // advance_to, step, start, wait, stop and pause called from inside a callback are an Error (they
+  // would wait for the callback that calls them).
   bool running() const;
 
   GroupStats stats(int group) const;
@@ -125,6 +130,7 @@ class Scheduler {
   Group& group(int id);
   const Group& group(int id) const;
   void require_idle(const char* what) const;
+  void require_outside_callback(const char* what) const;
   void record(Group& g, TimeNs t_ns, std::int64_t n_ticks, Clock::time_point start,
               Clock::time_point end, bool real_time);
   void thread_loop(int id);
@@ -139,6 +145,7 @@ class Scheduler {
   std::vector<std::unique_ptr<Group>> groups_;
   int main_group_ = -1;
   TimeNs now_ns_ = 0;
+  bool advancing_ = false;  // inside advance_to
   std::atomic<TimeNs> read_horizon_ns_{0};
 
   // Threaded mode; every field below is guarded by mutex_ while threads run.
