@@ -1,0 +1,126 @@
+// JawSimulator — forward dynamics of a JawModel under muscle excitations (spec jaw-larynx-rigid-muscle §6).
+//
+// Model/state split (like mjModel/mjData): the JawModel is immutable; JawState is everything a step
+// changes (body poses and velocities, muscle activations, time). Two integrators behind one interface:
+//  - Bullet (production): btDiscreteDynamicsWorld, semi-implicit Euler with velocity-level constraints.
+//    The TMJ and bite constraints are one-row Bullet constraints (bilateral / unilateral λ ≥ 0), the
+//    cricothyroid a btHingeConstraint; the constraint problem is solved by Bullet's MLCP solver with its
+//    Dantzig or Lemke back end, or by its sequential-impulse (projected Gauss–Seidel) solver. Muscles and
+//    strands are applied as point forces before every sub-step (explicit), so a step of dt_s is split
+//    into ⌈dt_s / max_substep_s⌉ sub-steps.
+//  - Reference: explicit RK4 on the Newton–Euler equations with acceleration-level constraint forces
+//    (M u̇ = f + Gᵀλ, G u̇ = −Ġu) and position/velocity projection after every step; the unilateral bite
+//    row is in the active set while it touches and its λ stays ≥ 0, an arrival is an inelastic impact.
+// Frames: world = skull frame S with the head upright; with a head rotation θ (spec §7) the skull-fixed
+// geometry and the mandible's start pose are turned about the head pivot by θ about +x (backward = chin
+// up, θ > 0), the sternum stays; gravity stays −z in the world.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "tessera/muscle/excitation.hpp"
+#include "tessera/rigid/jaw_model.hpp"
+
+namespace tessera::rigid {
+
+enum class Solver { kSequentialImpulse, kDantzig, kLemke, kReferenceRK4 };
+Solver parse_solver(const std::string& name, const std::string& field);  // "pgs", "dantzig", "lemke", "rk4"
+const char* solver_name(Solver s);
+
+struct SimOptions {
+  Solver solver = Solver::kDantzig;
+  double max_substep_s = 0.5e-3;       // Bullet: sub-step bound; RK4: the step is split the same way
+  int iterations = 50;                 // Bullet solver iterations (PGS sweeps; MLCP fallback)
+  double erp = 0.2;                    // Bullet constraint stabilisation β (error reduction per step)
+  double head_rotation_rad = 0.0;      // backward (extension) > 0
+  bool activation_dynamics = false;    // Zajac first-order activation; off: activation = excitation
+};
+
+struct BodyState {
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // COM, world
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // principal frame → world
+  Eigen::Vector3d velocity_m_per_s = Eigen::Vector3d::Zero();
+  Eigen::Vector3d angular_velocity_rad_per_s = Eigen::Vector3d::Zero();  // world
+};
+
+struct JawState {
+  double time_s = 0.0;
+  std::vector<BodyState> bodies;  // one per model body (ground bodies hold their fixed pose)
+  Eigen::VectorXd activations;    // per muscle
+};
+
+// Reaction of one constraint on its (first) dynamic body, at the constraint point, world frame.
+struct Wrench {
+  Eigen::Vector3d force_N = Eigen::Vector3d::Zero();
+  Eigen::Vector3d torque_Nm = Eigen::Vector3d::Zero();  // about the constraint point
+};
+
+class JawSimulator {
+ public:
+  JawSimulator(const JawModel& model, SimOptions options = {});
+  ~JawSimulator();
+  JawSimulator(const JawSimulator&) = delete;
+  JawSimulator& operator=(const JawSimulator&) = delete;
+
+  // Excitation inputs by muscle name ("r_AT"), pair ("AT") or group ("closers").
+  muscle::Excitations& excitations() { return excitations_; }
+  // Passive-tension scale s_p for a muscle/pair/group (the wide-gape task reduces the closers').
+  void set_passive_scale(const std::string& name, double scale);
+
+  // Advances by dt_s (> 0). Throws tessera::Error if the state becomes non-finite.
+  void step(double dt_s);
+
+  const JawModel& model() const { return model_; }
+  const SimOptions& options() const { return options_; }
+  const JawState& state() const { return state_; }
+  void set_state(const JawState& state);
+  double time_s() const { return state_.time_s; }
+
+  Eigen::Isometry3d T_world_skull() const { return T_world_skull_; }
+  Eigen::Isometry3d T_world_body(int body) const;
+  Eigen::Vector3d point_world(const Attachment& a) const;
+  Eigen::Vector3d velocity_world(const Attachment& a) const;
+  Eigen::Vector3d lower_incisor_skull_m() const;  // lower mid-incisor in the skull frame S
+  Eigen::Vector3d hyoid_tip_world_m() const;
+  double interincisal_gap_m() const;              // |lower − upper mid-incisor|
+  double bite_distance_m() const;                 // signed g_b (≥ 0 apart, < 0 penetrating)
+  double constraint_violation_m() const;          // max |g| of the bilateral rows and max(−g_b, 0)
+
+  const Eigen::VectorXd& muscle_forces_N() const { return forces_N_; }
+  const Eigen::VectorXd& muscle_lengths_m() const { return lengths_m_; }
+  const Eigen::VectorXd& strand_forces_N() const { return strand_forces_N_; }
+  // One per model plane (tmj_right, tmj_left, fossa_right, fossa_left, bite) then one per hinge.
+  const std::vector<Wrench>& constraint_reactions() const { return reactions_; }
+  std::vector<std::string> constraint_names() const;
+  // Muscles whose origin and insertion met (force set to zero) in the last force evaluation.
+  int degenerate_muscles() const { return degenerate_; }
+  // Kinetic + gravitational + strand energy (muscle work is not stored energy).
+  double mechanical_energy_J() const;
+
+  // Generalised forces of muscles and strands on every body at `state` (world force and torque about the
+  // COM); updates the reported muscle forces/lengths. Used by both integrators.
+  void force_elements(const JawState& state, std::vector<Eigen::Vector3d>& force_N,
+                      std::vector<Eigen::Vector3d>& torque_Nm);
+
+  struct Backend;
+
+ private:
+  const JawModel& model_;
+  SimOptions options_;
+  muscle::Excitations excitations_;
+  Eigen::VectorXd passive_scale_;
+  Eigen::Isometry3d T_world_skull_;
+  std::vector<Eigen::Isometry3d> T_world_ground_;  // per body, for ground bodies
+  JawState state_;
+  Eigen::VectorXd forces_N_, lengths_m_, strand_forces_N_;
+  std::vector<Wrench> reactions_;
+  int degenerate_ = 0;
+  std::unique_ptr<Backend> backend_;
+  friend struct BulletBackend;
+  friend struct Rk4Backend;
+};
+
+}  // namespace tessera::rigid

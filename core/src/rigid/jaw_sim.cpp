@@ -1,0 +1,697 @@
+#include "tessera/rigid/jaw_sim.hpp"
+
+#include <btBulletDynamicsCommon.h>
+#include <BulletDynamics/MLCPSolvers/btDantzigSolver.h>
+#include <BulletDynamics/MLCPSolvers/btLemkeSolver.h>
+#include <BulletDynamics/MLCPSolvers/btMLCPSolver.h>
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+
+#include "tessera/common/error.hpp"
+
+namespace tessera::rigid {
+namespace {
+
+btVector3 bt(const Eigen::Vector3d& v) { return btVector3(btScalar(v.x()), btScalar(v.y()), btScalar(v.z())); }
+Eigen::Vector3d eig(const btVector3& v) { return {v.x(), v.y(), v.z()}; }
+
+// Rotation vector → quaternion (exact exponential map).
+Eigen::Quaterniond exp_map(const Eigen::Vector3d& w) {
+  const double angle = w.norm();
+  if (angle < 1e-14) return Eigen::Quaterniond(1.0, 0.5 * w.x(), 0.5 * w.y(), 0.5 * w.z()).normalized();
+  return Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
+}
+
+}  // namespace
+
+Solver parse_solver(const std::string& name, const std::string& field) {
+  if (name == "pgs") return Solver::kSequentialImpulse;
+  if (name == "dantzig") return Solver::kDantzig;
+  if (name == "lemke") return Solver::kLemke;
+  if (name == "rk4") return Solver::kReferenceRK4;
+  ErrorContext c;
+  c.field = field;
+  throw Error("'" + name + "' is not one of: pgs, dantzig, lemke, rk4", c);
+}
+
+const char* solver_name(Solver s) {
+  switch (s) {
+    case Solver::kSequentialImpulse: return "pgs";
+    case Solver::kDantzig: return "dantzig";
+    case Solver::kLemke: return "lemke";
+    case Solver::kReferenceRK4: return "rk4";
+  }
+  return "dantzig";
+}
+
+struct JawSimulator::Backend {
+  virtual ~Backend() = default;
+  virtual void load(const JawState& s) = 0;          // take over a state
+  virtual void substep(JawState& s, double h) = 0;   // advance s by h, fill sim.reactions_
+};
+
+// ------------------------------------------------------------------------------------------------------
+// Bullet: one-row point-on-plane constraint between a dynamic body and the fixed skull (spec §3.1-3.2):
+// J = [n̂ᵀ, ((c − p) × n̂)ᵀ], target J v⁺ = −β/h · g for a bilateral row (Baumgarte at velocity level).
+// The unilateral bite row has λ ∈ [0, ∞) and target −g/h while apart (the impulse may only stop the
+// approach at the plane, a speculative contact) and −β/h · g when penetrating. Bullet ships no such
+// constraint (btGeneric6DofSpring2 would add Euler-angle rows for the free rotations), hence this class.
+class PlaneRow : public btTypedConstraint {
+ public:
+  PlaneRow(btRigidBody& body, const btVector3& point_body, const btVector3& plane_point, const btVector3& normal,
+           bool unilateral, btScalar erp)
+      : btTypedConstraint(POINT2POINT_CONSTRAINT_TYPE, body),
+        point_body_(point_body), plane_point_(plane_point), normal_(normal), unilateral_(unilateral), erp_(erp) {}
+
+  void getInfo1(btConstraintInfo1* info) override {
+    info->m_numConstraintRows = 1;
+    info->nub = unilateral_ ? 0 : 1;
+  }
+  void getInfo2(btConstraintInfo2* info) override {
+    const btTransform& T = m_rbA.getCenterOfMassTransform();
+    const btVector3 r = T.getBasis() * point_body_;
+    const btScalar g = normal_.dot(T.getOrigin() + r - plane_point_);
+    for (int k = 0; k < 3; ++k) {
+      info->m_J1linearAxis[k] = normal_[k];
+      info->m_J1angularAxis[k] = r.cross(normal_)[k];
+    }
+    if (unilateral_) {
+      info->m_constraintError[0] = g > 0 ? -g * info->fps : -erp_ * info->fps * g;
+      info->m_lowerLimit[0] = 0;
+      info->m_upperLimit[0] = SIMD_INFINITY;
+    } else {
+      info->m_constraintError[0] = -erp_ * info->fps * g;
+      info->m_lowerLimit[0] = -SIMD_INFINITY;
+      info->m_upperLimit[0] = SIMD_INFINITY;
+    }
+  }
+  void setParam(int, btScalar, int) override {}
+  btScalar getParam(int, int) const override { return 0; }
+
+ private:
+  btVector3 point_body_, plane_point_, normal_;
+  bool unilateral_;
+  btScalar erp_;
+};
+
+struct BulletBackend : JawSimulator::Backend {
+  JawSimulator& sim;
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  std::unique_ptr<btMLCPSolverInterface> mlcp;
+  std::unique_ptr<btSequentialImpulseConstraintSolver> solver;
+  std::unique_ptr<btDiscreteDynamicsWorld> world;
+  btSphereShape shape{btScalar(0.001)};  // never collides (filter mask 0); Bullet needs a shape
+  std::vector<std::unique_ptr<btRigidBody>> bodies;  // null for ground bodies
+  std::vector<std::unique_ptr<PlaneRow>> planes;
+  std::vector<std::unique_ptr<btHingeConstraint>> hinges;
+  std::vector<btJointFeedback> feedback;
+  std::vector<Eigen::Vector3d> force, torque;
+
+  explicit BulletBackend(JawSimulator& s) : sim(s) {
+    const SimOptions& o = sim.options_;
+    if (o.solver == Solver::kSequentialImpulse) {
+      solver = std::make_unique<btSequentialImpulseConstraintSolver>();
+    } else {
+      if (o.solver == Solver::kLemke)
+        mlcp = std::make_unique<btLemkeSolver>();
+      else
+        mlcp = std::make_unique<btDantzigSolver>();
+      solver = std::make_unique<btMLCPSolver>(mlcp.get());
+    }
+    world = std::make_unique<btDiscreteDynamicsWorld>(&dispatcher, &broadphase, solver.get(), &config);
+    world->setGravity(bt(sim.model_.gravity_m_per_s2));
+    btContactSolverInfo& info = world->getSolverInfo();
+    info.m_numIterations = o.iterations;
+    info.m_erp = btScalar(o.erp);
+    info.m_erp2 = btScalar(o.erp);
+    const JawModel& m = sim.model_;
+    for (const Body& b : m.bodies) {
+      if (b.fixed) {
+        bodies.emplace_back();
+        continue;
+      }
+      // Body damping is applied as a force in substep(), not through Bullet's v ← v (1 − d)^h: the
+      // single-precision d = 1 − e^{−r} rounds to 1 for rates r ≳ 17/s and would zero the velocity.
+      btRigidBody::btRigidBodyConstructionInfo ci(btScalar(b.mass_kg), nullptr, &shape, bt(b.principal_inertia_kg_m2));
+      ci.m_linearSleepingThreshold = 0;
+      ci.m_angularSleepingThreshold = 0;
+      auto rb = std::make_unique<btRigidBody>(ci);
+      rb->setActivationState(DISABLE_DEACTIVATION);
+      world->addRigidBody(rb.get(), 0, 0);
+      bodies.push_back(std::move(rb));
+    }
+    const Eigen::Isometry3d& Tws = sim.T_world_skull_;
+    for (const PlaneConstraint& p : m.planes) {
+      planes.push_back(std::make_unique<PlaneRow>(*bodies[p.point.body], bt(p.point.point_body_m),
+                                                  bt(Tws * p.plane_point_skull_m), bt(Tws.linear() * p.normal_skull),
+                                                  p.unilateral, btScalar(o.erp)));
+      planes.back()->enableFeedback(true);
+      world->addConstraint(planes.back().get(), true);
+    }
+    feedback.resize(m.hinges.size());
+    for (std::size_t i = 0; i < m.hinges.size(); ++i) {
+      const Hinge& h = m.hinges[i];
+      const Body &A = m.bodies[h.body_a], &B = m.bodies[h.body_b];
+      const Eigen::Isometry3d iA = A.T_skull_body.inverse(), iB = B.T_skull_body.inverse();
+      hinges.push_back(std::make_unique<btHingeConstraint>(
+          *bodies[h.body_a], *bodies[h.body_b], bt(iA * h.pivot_skull_m), bt(iB * h.pivot_skull_m),
+          bt(iA.linear() * h.axis_skull), bt(iB.linear() * h.axis_skull)));
+      hinges.back()->setParam(BT_CONSTRAINT_ERP, btScalar(o.erp));
+      hinges.back()->setJointFeedback(&feedback[i]);
+      world->addConstraint(hinges.back().get(), true);
+    }
+  }
+
+  ~BulletBackend() override {
+    for (auto& c : planes) world->removeConstraint(c.get());
+    for (auto& c : hinges) world->removeConstraint(c.get());
+    for (auto& b : bodies)
+      if (b) world->removeRigidBody(b.get());
+  }
+
+  void load(const JawState& s) override {
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      if (!bodies[i]) continue;
+      const BodyState& b = s.bodies[i];
+      btTransform T;
+      T.setOrigin(bt(b.position_m));
+      T.setRotation(btQuaternion(btScalar(b.orientation.x()), btScalar(b.orientation.y()), btScalar(b.orientation.z()),
+                                 btScalar(b.orientation.w())));
+      bodies[i]->setCenterOfMassTransform(T);
+      bodies[i]->setLinearVelocity(bt(b.velocity_m_per_s));
+      bodies[i]->setAngularVelocity(bt(b.angular_velocity_rad_per_s));
+      bodies[i]->clearForces();
+    }
+  }
+
+  void substep(JawState& s, double h) override {
+    sim.force_elements(s, force, torque);
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      if (!bodies[i]) continue;
+      const Body& b = sim.model_.bodies[i];
+      const BodyState& st = s.bodies[i];
+      const Eigen::Matrix3d R = st.orientation.toRotationMatrix();
+      // Viscous body damping −c_t v and −c_r ω (spec §6), c_t = m r_t, c_r = r_r I_w.
+      force[i] -= b.mass_kg * b.linear_damping_per_s * st.velocity_m_per_s;
+      torque[i] -= b.angular_damping_per_s * (R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose() *
+                                              st.angular_velocity_rad_per_s);
+      bodies[i]->applyCentralForce(bt(force[i]));
+      bodies[i]->applyTorque(bt(torque[i]));
+    }
+    world->stepSimulation(btScalar(h), 0, btScalar(h));
+    for (std::size_t i = 0; i < bodies.size(); ++i) {
+      if (!bodies[i]) continue;
+      const btTransform& T = bodies[i]->getCenterOfMassTransform();
+      const btQuaternion q = T.getRotation();
+      BodyState& b = s.bodies[i];
+      b.position_m = eig(T.getOrigin());
+      b.orientation = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z());
+      b.velocity_m_per_s = eig(bodies[i]->getLinearVelocity());
+      b.angular_velocity_rad_per_s = eig(bodies[i]->getAngularVelocity());
+    }
+    const JawModel& m = sim.model_;
+    for (std::size_t k = 0; k < m.planes.size(); ++k) {
+      const Eigen::Vector3d n = sim.T_world_skull_.linear() * m.planes[k].normal_skull;
+      sim.reactions_[k].force_N = n * (planes[k]->getAppliedImpulse() / h);
+      sim.reactions_[k].torque_Nm.setZero();
+    }
+    for (std::size_t k = 0; k < m.hinges.size(); ++k) {
+      Wrench& w = sim.reactions_[m.planes.size() + k];
+      const BodyState& a = s.bodies[m.hinges[k].body_a];
+      const Eigen::Vector3d pivot = sim.point_world({m.hinges[k].body_a,
+                                                     m.bodies[m.hinges[k].body_a].T_skull_body.inverse() * m.hinges[k].pivot_skull_m});
+      w.force_N = eig(feedback[k].m_appliedForceBodyA);
+      w.torque_Nm = eig(feedback[k].m_appliedTorqueBodyA) + (a.position_m - pivot).cross(w.force_N);
+    }
+  }
+};
+
+// ------------------------------------------------------------------------------------------------------
+// Reference integrator: classical RK4 on (p, q, v, ω) of every dynamic body with the constraint forces
+// solved at acceleration level, G u̇ = −Ġu, then projection of positions (Gauss–Newton on g(q) = 0,
+// mass-weighted) and velocities (G u = 0) after every step (spec §6, "Reference"). Hand-written because
+// Bullet has no higher-order integrator; it is only used to score the Bullet settings.
+struct Rk4Backend : JawSimulator::Backend {
+  JawSimulator& sim;
+  std::vector<int> dyn;         // model body index of each dynamic body
+  std::vector<int> slot;        // model body → dynamic slot, −1 for ground
+  std::vector<char> touching;  // per plane: unilateral row in contact (in the active set)
+  std::vector<Eigen::Vector3d> force, torque;
+
+  explicit Rk4Backend(JawSimulator& s) : sim(s) {
+    slot.assign(s.model_.bodies.size(), -1);
+    for (std::size_t i = 0; i < s.model_.bodies.size(); ++i)
+      if (!s.model_.bodies[i].fixed) slot[i] = static_cast<int>(dyn.size()), dyn.push_back(static_cast<int>(i));
+  }
+
+  // Constraint rows at state s: Jacobian on u = [v₀ ω₀ v₁ ω₁ …], position error g, bias Ġu.
+  struct Rows {
+    Eigen::MatrixXd J;
+    Eigen::VectorXd g, bias;
+    std::vector<int> owner;  // constraint index (planes, then hinges) of each row
+  };
+  // Bilateral rows always; unilateral plane k only where include[k].
+  Rows rows(const JawState& s, const std::vector<char>& include) const {
+    const JawModel& m = sim.model_;
+    const int n = static_cast<int>(dyn.size());
+    std::vector<Eigen::RowVectorXd> J;
+    std::vector<double> g, bias;
+    Rows out;
+    auto add = [&](int owner, const Eigen::RowVectorXd& row, double gv, double b) {
+      J.push_back(row), g.push_back(gv), bias.push_back(b), out.owner.push_back(owner);
+    };
+    for (std::size_t k = 0; k < m.planes.size(); ++k) {
+      const PlaneConstraint& p = m.planes[k];
+      if (p.unilateral && !include[k]) continue;
+      const BodyState& b = s.bodies[p.point.body];
+      const Eigen::Vector3d r = b.orientation * p.point.point_body_m;
+      const Eigen::Vector3d nrm = sim.T_world_skull_.linear() * p.normal_skull;
+      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
+      const int j = slot[p.point.body];
+      row.segment<3>(6 * j) = nrm.transpose();
+      row.segment<3>(6 * j + 3) = r.cross(nrm).transpose();
+      const Eigen::Vector3d w = b.angular_velocity_rad_per_s;
+      add(static_cast<int>(k), row, nrm.dot(b.position_m + r - sim.T_world_skull_ * p.plane_point_skull_m),
+          nrm.dot(w.cross(w.cross(r))));
+    }
+    for (std::size_t k = 0; k < m.hinges.size(); ++k) {
+      const Hinge& h = m.hinges[k];
+      const int owner = static_cast<int>(m.planes.size() + k);
+      const BodyState &A = s.bodies[h.body_a], &B = s.bodies[h.body_b];
+      const int ja = slot[h.body_a], jb = slot[h.body_b];
+      const Eigen::Vector3d rA = A.orientation * (m.bodies[h.body_a].T_skull_body.inverse() * h.pivot_skull_m);
+      const Eigen::Vector3d rB = B.orientation * (m.bodies[h.body_b].T_skull_body.inverse() * h.pivot_skull_m);
+      const Eigen::Vector3d wA = A.angular_velocity_rad_per_s, wB = B.angular_velocity_rad_per_s;
+      const Eigen::Vector3d c = A.position_m + rA - B.position_m - rB;
+      const Eigen::Vector3d cb = wA.cross(wA.cross(rA)) - wB.cross(wB.cross(rB));
+      for (int d = 0; d < 3; ++d) {
+        const Eigen::Vector3d e = Eigen::Vector3d::Unit(d);
+        Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
+        row.segment<3>(6 * ja) = e.transpose();
+        row.segment<3>(6 * ja + 3) = rA.cross(e).transpose();
+        row.segment<3>(6 * jb) = -e.transpose();
+        row.segment<3>(6 * jb + 3) = -rB.cross(e).transpose();
+        add(owner, row, c[d], cb[d]);
+      }
+      // Axis alignment: a = R_A u_A stays ⟂ to two B-fixed vectors b₁, b₂ ⟂ u_B.
+      const Eigen::Vector3d uA = m.bodies[h.body_a].T_skull_body.linear().transpose() * h.axis_skull;
+      const Eigen::Vector3d uB = m.bodies[h.body_b].T_skull_body.linear().transpose() * h.axis_skull;
+      const Eigen::Vector3d a = A.orientation * uA;
+      Eigen::Vector3d p1 = uB.unitOrthogonal(), p2 = uB.cross(p1);
+      for (const Eigen::Vector3d& pb : {p1, p2}) {
+        const Eigen::Vector3d b = B.orientation * pb;
+        const Eigen::Vector3d axb = a.cross(b);
+        Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
+        row.segment<3>(6 * ja + 3) = axb.transpose();
+        row.segment<3>(6 * jb + 3) = -axb.transpose();
+        const Eigen::Vector3d daxb = (wA.cross(a)).cross(b) + a.cross(wB.cross(b));
+        add(owner, row, a.dot(b), daxb.dot(wA - wB));
+      }
+    }
+    out.J.resize(static_cast<Eigen::Index>(J.size()), 6 * n);
+    out.g.resize(static_cast<Eigen::Index>(J.size()));
+    out.bias.resize(static_cast<Eigen::Index>(J.size()));
+    for (std::size_t i = 0; i < J.size(); ++i) out.J.row(i) = J[i], out.g[i] = g[i], out.bias[i] = bias[i];
+    return out;
+  }
+
+  // Inverse mass matrix, block-diagonal: (1/m) I₃ and I_w⁻¹ = R I_body⁻¹ Rᵀ.
+  Eigen::MatrixXd inverse_mass(const JawState& s) const {
+    const int n = static_cast<int>(dyn.size());
+    Eigen::MatrixXd Minv = Eigen::MatrixXd::Zero(6 * n, 6 * n);
+    for (int j = 0; j < n; ++j) {
+      const Body& b = sim.model_.bodies[dyn[j]];
+      const Eigen::Matrix3d R = s.bodies[dyn[j]].orientation.toRotationMatrix();
+      Minv.block<3, 3>(6 * j, 6 * j) = Eigen::Matrix3d::Identity() / b.mass_kg;
+      Minv.block<3, 3>(6 * j + 3, 6 * j + 3) = R * b.principal_inertia_kg_m2.cwiseInverse().asDiagonal() * R.transpose();
+    }
+    return Minv;
+  }
+
+  // (J M⁻¹ Jᵀ)⁻¹ rhs with a tiny ridge so redundant rows (e.g. parallel TMJ and bite planes) stay solvable.
+  static Eigen::VectorXd solve_schur(const Eigen::MatrixXd& A, const Eigen::VectorXd& rhs) {
+    if (A.rows() == 0) return Eigen::VectorXd(0);
+    const double ridge = 1e-12 * std::max(1.0, A.diagonal().cwiseAbs().maxCoeff());
+    return (A + ridge * Eigen::MatrixXd::Identity(A.rows(), A.cols())).ldlt().solve(rhs);
+  }
+
+  // u̇ at state s; fills λ (row forces) and the row owners.
+  Eigen::VectorXd acceleration(const JawState& s, Eigen::VectorXd* lambda, Rows* rows_out) {
+    const JawModel& m = sim.model_;
+    const int n = static_cast<int>(dyn.size());
+    sim.force_elements(s, force, torque);
+    Eigen::VectorXd f(6 * n);
+    for (int j = 0; j < n; ++j) {
+      const Body& b = m.bodies[dyn[j]];
+      const BodyState& st = s.bodies[dyn[j]];
+      const Eigen::Matrix3d R = st.orientation.toRotationMatrix();
+      const Eigen::Matrix3d Iw = R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose();
+      const Eigen::Vector3d w = st.angular_velocity_rad_per_s;
+      f.segment<3>(6 * j) = force[dyn[j]] + b.mass_kg * m.gravity_m_per_s2 - b.mass_kg * b.linear_damping_per_s * st.velocity_m_per_s;
+      f.segment<3>(6 * j + 3) = torque[dyn[j]] - w.cross(Iw * w) - b.angular_damping_per_s * (Iw * w);
+    }
+    const Eigen::MatrixXd Minv = inverse_mass(s);
+    const Eigen::VectorXd a0 = Minv * f;
+    std::vector<char> with = touching;
+    for (;;) {
+      Rows r = rows(s, with);
+      const Eigen::MatrixXd MJt = Minv * r.J.transpose();
+      const Eigen::VectorXd lam = solve_schur(r.J * MJt, -r.bias - r.J * a0);
+      // A unilateral row that would pull lets go (the most negative first), then the rest is re-solved.
+      int pulling = -1;
+      for (int i = 0; i < static_cast<int>(r.owner.size()); ++i)
+        if (is_unilateral(r.owner[i]) && lam[i] < 0.0 && (pulling < 0 || lam[i] < lam[pulling])) pulling = i;
+      if (pulling >= 0) {
+        with[r.owner[pulling]] = 0;
+        continue;
+      }
+      if (lambda) *lambda = lam;
+      if (rows_out) *rows_out = std::move(r);
+      return a0 + MJt * lam;
+    }
+  }
+
+  bool is_unilateral(int owner) const {
+    return owner < static_cast<int>(sim.model_.planes.size()) && sim.model_.planes[owner].unilateral;
+  }
+
+  // Signed distance of every plane row at s (0 for hinges).
+  std::vector<double> plane_gaps(const JawState& s) const {
+    std::vector<double> g;
+    for (const PlaneConstraint& p : sim.model_.planes) {
+      const BodyState& b = s.bodies[p.point.body];
+      g.push_back((sim.T_world_skull_.linear() * p.normal_skull)
+                      .dot(b.position_m + b.orientation * p.point.point_body_m - sim.T_world_skull_ * p.plane_point_skull_m));
+    }
+    return g;
+  }
+  std::vector<char> where(const JawState& s, double below) const {
+    const std::vector<double> g = plane_gaps(s);
+    std::vector<char> out(g.size());
+    for (std::size_t k = 0; k < g.size(); ++k) out[k] = g[k] < below;
+    return out;
+  }
+
+  void load(const JawState& s) override { touching = where(s, 1e-9); }
+
+  void substep(JawState& s, double h) override {
+    const JawModel& m = sim.model_;
+    Eigen::VectorXd lambda;
+    Rows r0;
+    // Classical RK4: stage k_i = (velocities of the stage state, u̇ at it); the quaternion derivative
+    // ½ [0, ω] ⊗ q uses each stage's own orientation.
+    const Eigen::VectorXd a1 = acceleration(s, &lambda, &r0);
+    auto stage_rate = [&](const JawState& st, const JawState& base, const Eigen::VectorXd& udot, double hh) {
+      JawState out = base;
+      for (std::size_t j = 0; j < dyn.size(); ++j) {
+        const BodyState& r = st.bodies[dyn[j]];
+        BodyState& b = out.bodies[dyn[j]];
+        b.position_m += hh * r.velocity_m_per_s;
+        const Eigen::Quaterniond wq(0.0, r.angular_velocity_rad_per_s.x(), r.angular_velocity_rad_per_s.y(),
+                                    r.angular_velocity_rad_per_s.z());
+        b.orientation.coeffs() += 0.5 * hh * (wq * st.bodies[dyn[j]].orientation).coeffs();
+        b.velocity_m_per_s += hh * udot.segment<3>(6 * j);
+        b.angular_velocity_rad_per_s += hh * udot.segment<3>(6 * j + 3);
+      }
+      return out;
+    };
+    const JawState s2 = stage_rate(s, s, a1, 0.5 * h);
+    const Eigen::VectorXd a2 = acceleration(s2, nullptr, nullptr);
+    const JawState s3 = stage_rate(s2, s, a2, 0.5 * h);
+    const Eigen::VectorXd a3 = acceleration(s3, nullptr, nullptr);
+    const JawState s4 = stage_rate(s3, s, a3, h);
+    const Eigen::VectorXd a4 = acceleration(s4, nullptr, nullptr);
+    JawState next = s;
+    next = stage_rate(s, next, a1, h / 6);
+    next = stage_rate(s2, next, a2, h / 3);
+    next = stage_rate(s3, next, a3, h / 3);
+    next = stage_rate(s4, next, a4, h / 6);
+    for (int b : dyn) next.bodies[b].orientation.normalize();
+
+    // Reactions at the start of the step: wrench of Gᵀλ on the row's first dynamic body, about its point.
+    for (Wrench& w : sim.reactions_) w = Wrench{};
+    for (int i = 0; i < static_cast<int>(r0.owner.size()); ++i) {
+      const int k = r0.owner[i];
+      const int body = k < static_cast<int>(m.planes.size()) ? m.planes[k].point.body : m.hinges[k - m.planes.size()].body_a;
+      const int j = slot[body];
+      const Eigen::Vector3d F = r0.J.row(i).segment<3>(6 * j).transpose() * lambda[i];
+      const Eigen::Vector3d T = r0.J.row(i).segment<3>(6 * j + 3).transpose() * lambda[i];
+      const Eigen::Vector3d point =
+          k < static_cast<int>(m.planes.size())
+              ? sim.point_world(m.planes[k].point)
+              : sim.point_world({body, m.bodies[body].T_skull_body.inverse() * m.hinges[k - m.planes.size()].pivot_skull_m});
+      sim.reactions_[k].force_N += F;
+      sim.reactions_[k].torque_Nm += T + (s.bodies[body].position_m - point).cross(F);
+    }
+
+    // Projection: positions onto g = 0 (bite included when it penetrates), then velocities onto G u = 0
+    // (the bite row only against approach: an inelastic impact).
+    for (int it = 0; it < 3; ++it) {
+      const Rows r = rows(next, where(next, 0.0));
+      const Eigen::MatrixXd Minv = inverse_mass(next);
+      const Eigen::MatrixXd MJt = Minv * r.J.transpose();
+      const Eigen::VectorXd d = -MJt * solve_schur(r.J * MJt, r.g);
+      for (std::size_t j = 0; j < dyn.size(); ++j) {
+        BodyState& b = next.bodies[dyn[j]];
+        b.position_m += d.segment<3>(6 * j);
+        b.orientation = (exp_map(d.segment<3>(6 * j + 3)) * b.orientation).normalized();
+      }
+    }
+    {
+      Rows r = rows(next, std::vector<char>(m.planes.size(), 1));
+      const Eigen::MatrixXd Minv = inverse_mass(next);
+      Eigen::VectorXd u(6 * dyn.size());
+      for (std::size_t j = 0; j < dyn.size(); ++j) {
+        u.segment<3>(6 * j) = next.bodies[dyn[j]].velocity_m_per_s;
+        u.segment<3>(6 * j + 3) = next.bodies[dyn[j]].angular_velocity_rad_per_s;
+      }
+      // Keep a unilateral row only if it touches and approaches.
+      std::vector<int> keep;
+      for (int i = 0; i < static_cast<int>(r.owner.size()); ++i)
+        if (!is_unilateral(r.owner[i]) || (r.g[i] <= 1e-9 && r.J.row(i).dot(u) < 0.0)) keep.push_back(i);
+      Eigen::MatrixXd J(keep.size(), u.size());
+      for (std::size_t i = 0; i < keep.size(); ++i) J.row(i) = r.J.row(keep[i]);
+      const Eigen::MatrixXd MJt = Minv * J.transpose();
+      u -= MJt * solve_schur(J * MJt, J * u);
+      for (std::size_t j = 0; j < dyn.size(); ++j) {
+        next.bodies[dyn[j]].velocity_m_per_s = u.segment<3>(6 * j);
+        next.bodies[dyn[j]].angular_velocity_rad_per_s = u.segment<3>(6 * j + 3);
+      }
+    }
+    next.time_s = s.time_s;
+    s = next;
+    touching = where(s, 1e-9);
+  }
+};
+
+// ------------------------------------------------------------------------------------------------------
+
+JawSimulator::JawSimulator(const JawModel& model, SimOptions options)
+    : model_(model), options_(options), excitations_(model.muscle_names(), model.groups) {
+  if (!(options_.max_substep_s > 0.0)) throw Error("max_substep_s must be > 0");
+  if (options_.iterations < 1) throw Error("iterations must be ≥ 1");
+  const Eigen::Vector3d& c = model_.head_pivot_skull_m;
+  T_world_skull_ = Eigen::Translation3d(c) * Eigen::AngleAxisd(options_.head_rotation_rad, Eigen::Vector3d::UnitX()) *
+                   Eigen::Translation3d(-c);
+  passive_scale_ = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(model_.muscles.size()));
+  forces_N_ = lengths_m_ = Eigen::VectorXd::Zero(passive_scale_.size());
+  strand_forces_N_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model_.strands.size()));
+  reactions_.resize(model_.planes.size() + model_.hinges.size());
+  state_.activations = Eigen::VectorXd::Zero(passive_scale_.size());
+  for (const Body& b : model_.bodies) {
+    const Eigen::Isometry3d head = b.follows_head ? T_world_skull_ : Eigen::Isometry3d::Identity();
+    const Eigen::Isometry3d T = head * b.T_skull_body;
+    T_world_ground_.push_back(T);
+    BodyState s;
+    s.position_m = T.translation();
+    s.orientation = Eigen::Quaterniond(T.linear());
+    state_.bodies.push_back(s);
+  }
+  if (options_.solver == Solver::kReferenceRK4)
+    backend_ = std::make_unique<Rk4Backend>(*this);
+  else
+    backend_ = std::make_unique<BulletBackend>(*this);
+  backend_->load(state_);
+  std::vector<Eigen::Vector3d> f, t;
+  force_elements(state_, f, t);
+}
+
+JawSimulator::~JawSimulator() = default;
+
+void JawSimulator::set_passive_scale(const std::string& name, double scale) {
+  if (!(scale >= 0.0 && std::isfinite(scale))) {
+    ErrorContext c;
+    c.field = name;
+    throw Error("passive scale must be ≥ 0", c);
+  }
+  for (int m : excitations_.resolve(name)) passive_scale_[m] = scale;
+}
+
+void JawSimulator::set_state(const JawState& state) {
+  if (state.bodies.size() != state_.bodies.size() || state.activations.size() != state_.activations.size())
+    throw Error("state does not match the model (body or muscle count)");
+  state_ = state;
+  backend_->load(state_);
+}
+
+std::vector<std::string> JawSimulator::constraint_names() const {
+  std::vector<std::string> out;
+  for (const PlaneConstraint& p : model_.planes) out.push_back(p.name);
+  for (const Hinge& h : model_.hinges) out.push_back(h.name);
+  return out;
+}
+
+Eigen::Isometry3d JawSimulator::T_world_body(int body) const {
+  const BodyState& b = state_.bodies.at(static_cast<std::size_t>(body));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = b.orientation.toRotationMatrix();
+  T.translation() = b.position_m;
+  return T;
+}
+
+namespace {
+Eigen::Vector3d point_of(const JawState& s, const Attachment& a) {
+  const BodyState& b = s.bodies[a.body];
+  return b.position_m + b.orientation * a.point_body_m;
+}
+Eigen::Vector3d velocity_of(const JawState& s, const Attachment& a) {
+  const BodyState& b = s.bodies[a.body];
+  return b.velocity_m_per_s + b.angular_velocity_rad_per_s.cross(b.orientation * a.point_body_m);
+}
+}  // namespace
+
+Eigen::Vector3d JawSimulator::point_world(const Attachment& a) const { return point_of(state_, a); }
+Eigen::Vector3d JawSimulator::velocity_world(const Attachment& a) const { return velocity_of(state_, a); }
+
+Eigen::Vector3d JawSimulator::lower_incisor_skull_m() const {
+  return T_world_skull_.inverse() * point_world(model_.lower_incisor);
+}
+Eigen::Vector3d JawSimulator::hyoid_tip_world_m() const { return point_world(model_.hyoid_tip); }
+double JawSimulator::interincisal_gap_m() const {
+  return (lower_incisor_skull_m() - model_.upper_incisor_skull_m).norm();
+}
+
+double JawSimulator::bite_distance_m() const {
+  for (const PlaneConstraint& p : model_.planes)
+    if (p.name == "bite") return p.normal_skull.dot(T_world_skull_.inverse() * point_world(p.point) - p.plane_point_skull_m);
+  return 0.0;
+}
+
+double JawSimulator::constraint_violation_m() const {
+  double v = 0.0;
+  for (const PlaneConstraint& p : model_.planes) {
+    const double g = p.normal_skull.dot(T_world_skull_.inverse() * point_world(p.point) - p.plane_point_skull_m);
+    v = std::max(v, p.unilateral ? std::max(-g, 0.0) : std::fabs(g));
+  }
+  for (const Hinge& h : model_.hinges) {
+    const Eigen::Vector3d a = point_world({h.body_a, model_.bodies[h.body_a].T_skull_body.inverse() * h.pivot_skull_m});
+    const Eigen::Vector3d b = point_world({h.body_b, model_.bodies[h.body_b].T_skull_body.inverse() * h.pivot_skull_m});
+    v = std::max(v, (a - b).norm());
+  }
+  return v;
+}
+
+double JawSimulator::mechanical_energy_J() const {
+  double e = 0.0;
+  for (std::size_t i = 0; i < model_.bodies.size(); ++i) {
+    const Body& b = model_.bodies[i];
+    if (b.fixed) continue;
+    const BodyState& s = state_.bodies[i];
+    const Eigen::Vector3d w_body = s.orientation.inverse() * s.angular_velocity_rad_per_s;
+    e += 0.5 * b.mass_kg * s.velocity_m_per_s.squaredNorm() +
+         0.5 * w_body.dot(b.principal_inertia_kg_m2.cwiseProduct(w_body)) - b.mass_kg * model_.gravity_m_per_s2.dot(s.position_m);
+  }
+  for (const Strand& st : model_.strands) {
+    const double l = (point_world(st.a) - point_world(st.b)).norm();
+    e += 0.5 * st.stiffness_N_per_m * (l - st.rest_length_m) * (l - st.rest_length_m);
+  }
+  return e;
+}
+
+void JawSimulator::force_elements(const JawState& s, std::vector<Eigen::Vector3d>& force_N,
+                                  std::vector<Eigen::Vector3d>& torque_Nm) {
+  force_N.assign(model_.bodies.size(), Eigen::Vector3d::Zero());
+  torque_Nm.assign(model_.bodies.size(), Eigen::Vector3d::Zero());
+  // Force f at attachment a: f on the body, (a − p) × f about its COM; nothing for ground bodies.
+  auto apply = [&](const Attachment& a, const Eigen::Vector3d& at, const Eigen::Vector3d& f) {
+    if (model_.bodies[a.body].fixed) return;
+    force_N[a.body] += f;
+    torque_Nm[a.body] += (at - s.bodies[a.body].position_m).cross(f);
+  };
+  auto world_point = [&](const Attachment& a) {
+    return model_.bodies[a.body].fixed ? Eigen::Vector3d(T_world_ground_[a.body] * a.point_body_m) : point_of(s, a);
+  };
+  auto world_velocity = [&](const Attachment& a) {
+    return model_.bodies[a.body].fixed ? Eigen::Vector3d::Zero() : velocity_of(s, a);
+  };
+  degenerate_ = 0;
+  for (std::size_t i = 0; i < model_.muscles.size(); ++i) {
+    const MuscleElement& m = model_.muscles[i];
+    const Eigen::Vector3d a = world_point(m.origin), b = world_point(m.insertion);
+    const double l = (a - b).norm();
+    lengths_m_[i] = l;
+    if (!(l > 1e-9)) {  // ê undefined (spec §12): no force, flagged
+      forces_N_[i] = 0.0;
+      ++degenerate_;
+      continue;
+    }
+    const Eigen::Vector3d e = (a - b) / l;
+    const double rate = e.dot(world_velocity(m.origin) - world_velocity(m.insertion));
+    // Tension-only: a muscle cannot push.
+    const double F = std::max(0.0, muscle::tension(m.params, s.activations[i], l, rate, passive_scale_[i]).force_N);
+    forces_N_[i] = F;
+    apply(m.origin, a, -F * e);
+    apply(m.insertion, b, F * e);
+  }
+  for (std::size_t i = 0; i < model_.strands.size(); ++i) {
+    const Strand& st = model_.strands[i];
+    const Eigen::Vector3d a = world_point(st.a), b = world_point(st.b);
+    const double l = (a - b).norm();
+    if (!(l > 1e-9)) continue;
+    const Eigen::Vector3d e = (a - b) / l;
+    const double F = st.stiffness_N_per_m * (l - st.rest_length_m) +
+                     st.damping_Ns_per_m * e.dot(world_velocity(st.a) - world_velocity(st.b));
+    strand_forces_N_[i] = F;
+    apply(st.a, a, -F * e);
+    apply(st.b, b, F * e);
+  }
+}
+
+void JawSimulator::step(double dt_s) {
+  if (!(dt_s > 0.0 && std::isfinite(dt_s))) throw Error("step dt_s must be positive and finite");
+  const int n = std::max(1, static_cast<int>(std::ceil(dt_s / options_.max_substep_s - 1e-9)));
+  const double h = dt_s / n;
+  const Eigen::VectorXd& e = excitations_.values();
+  for (int k = 0; k < n; ++k) {
+    if (options_.activation_dynamics) {
+      for (Eigen::Index i = 0; i < e.size(); ++i) {
+        const double a = state_.activations[i];
+        state_.activations[i] = std::clamp(a + h * muscle::activation_rate_per_s(model_.muscles[i].params, e[i], a), 0.0, 1.0);
+      }
+    } else {
+      state_.activations = e;
+    }
+    backend_->substep(state_, h);
+    state_.time_s += h;
+  }
+  for (std::size_t i = 0; i < state_.bodies.size(); ++i) {
+    const BodyState& b = state_.bodies[i];
+    if (!b.position_m.allFinite() || !b.velocity_m_per_s.allFinite() || !b.angular_velocity_rad_per_s.allFinite() ||
+        !b.orientation.coeffs().allFinite()) {
+      ErrorContext c;
+      c.field = model_.bodies[i].name;
+      c.element = static_cast<long>(i);
+      throw Error("simulation diverged (non-finite state) at t = " + std::to_string(state_.time_s) +
+                      " s; reduce the step or max_substep_s",
+                  c);
+    }
+  }
+  std::vector<Eigen::Vector3d> f, t;
+  force_elements(state_, f, t);
+}
+
+}  // namespace tessera::rigid
