@@ -8,7 +8,7 @@
 namespace tessera::sim {
 namespace {
 
-constexpr std::size_t kWindow = 65536;  // samples kept for percentiles
+constexpr std::size_t kWindow = 8192;  // samples kept for percentiles (8 s at 1 kHz)
 
 // A fixed-capacity ring of the most recent samples.
 struct Window {
@@ -22,14 +22,14 @@ struct Window {
       next = (next + 1) % kWindow;
     }
   }
-  double p99() const {
-    if (samples.empty()) return 0.0;
-    std::vector<double> s = samples;
-    const auto rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(s.size()))) - 1;
-    std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(rank), s.end());
-    return s[rank];
-  }
 };
+
+double p99(std::vector<double> s) {
+  if (s.empty()) return 0.0;
+  const auto rank = static_cast<std::size_t>(std::ceil(0.99 * static_cast<double>(s.size()))) - 1;
+    std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(rank), s.end());
+  return s[rank];
+}
 
 // The scheduler whose callback the current thread is running, if any.
 thread_local const void* t_in_callback_of = nullptr;
@@ -159,18 +159,24 @@ void Scheduler::record(Group& g, TimeNs t_ns, std::int64_t n_ticks, Clock::time_
 }
 
 GroupStats Scheduler::stats(int id) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const Group& g = group(id);
+  std::vector<double> wall, jitter;
   GroupStats s;
-  s.steps = g.steps;
-  s.skipped_ticks = g.skipped;
-  s.overruns = g.overruns;
-  const double span_s = seconds(g.last_start - g.first_start);
-  s.achieved_rate_Hz = (g.steps > 1 && span_s > 0.0) ? static_cast<double>(g.steps - 1) / span_s : 0.0;
-  s.mean_wall_s = g.steps > 0 ? g.sum_wall_s / static_cast<double>(g.steps) : 0.0;
-  s.p99_wall_s = g.wall.p99();
-  s.max_wall_s = g.max_wall_s;
-  s.p99_jitter_s = g.jitter.p99();
+  {
+    // Copy under the lock, sort outside it: a running group waits only for the copy.
+    std::lock_guard<std::mutex> lock(mutex_);
+    const Group& g = group(id);
+    wall = g.wall.samples;
+    jitter = g.jitter.samples;
+    s.steps = g.steps;
+    s.skipped_ticks = g.skipped;
+    s.overruns = g.overruns;
+    const double span_s = seconds(g.last_start - g.first_start);
+    s.achieved_rate_Hz = (g.steps > 1 && span_s > 0.0) ? static_cast<double>(g.steps - 1) / span_s : 0.0;
+    s.mean_wall_s = g.steps > 0 ? g.sum_wall_s / static_cast<double>(g.steps) : 0.0;
+    s.max_wall_s = g.max_wall_s;
+  }
+  s.p99_wall_s = p99(std::move(wall));
+  s.p99_jitter_s = p99(std::move(jitter));
   return s;
 }
 

@@ -56,7 +56,7 @@ struct ThreadedRun {
   double real_time_factor = 1.0;   // kRealTime: simulated seconds per wall-clock second, > 0
 };
 
-// Wall-clock statistics of one group. Percentiles are over the most recent 65536 callbacks.
+// Wall-clock statistics of one group. Percentiles are over the most recent 8192 callbacks.
 struct GroupStats {
   std::int64_t steps = 0;          // callbacks run
   std::int64_t skipped_ticks = 0;  // kRealTime: ticks dropped after overruns
