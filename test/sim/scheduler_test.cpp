@@ -11,6 +11,7 @@
 #include "tessera/common/error.hpp"
 #include "tessera/sim/hand_over.hpp"
 #include "tessera/sim/state_hash.hpp"
+#include "tessera/sim/sync.hpp"
 
 namespace tessera::sim {
 namespace {
@@ -364,6 +365,43 @@ TEST(Scheduler, RealTimeCoversEveryTickOnce) {
   EXPECT_EQ(s.now_ns(), 200000000);
   EXPECT_GE(st.p99_jitter_s, 0.0);
   EXPECT_LE(st.p99_wall_s, st.max_wall_s);
+}
+
+// The spec's vision hand-over (§2.3): the main loop serves appearance data through a
+// non-blocking Rendezvous only when the 30 Hz vision group has asked for a frame. Every frame the
+// vision group receives is a consistent snapshot of one main-loop state, frames never go back in
+// time, and the main loop runs all its ticks.
+TEST(Scheduler, RealTimeMainLoopServesVisionThroughARendezvous) {
+  struct Surface {
+    TimeNs t_ns = -1;
+    Eigen::VectorXd x = Eigen::VectorXd::Constant(300, -1.0);
+  };
+  Rendezvous<Surface> rv(RendezvousMode::kNonBlocking);
+  Scheduler s;
+  std::int64_t served = 0, frames = 0, torn = 0, backwards = 0;
+  TimeNs last_frame_t = -1;
+  s.add_group("main", 1000.0, [&](TimeNs t, double) {
+    served += rv.serve([t](Surface& out) {
+      out.t_ns = t;
+      out.x.setConstant(static_cast<double>(t));
+    });
+  });
+  s.add_group("vision", 30.0, [&](TimeNs, double) {
+    const Surface& f = rv.exchange();
+    ++frames;
+    if (f.t_ns >= 0 && (f.x.array() != static_cast<double>(f.t_ns)).any()) ++torn;
+    if (f.t_ns < last_frame_t) ++backwards;
+    last_frame_t = f.t_ns;
+  });
+  s.start({Pacing::kRealTime, 500000000, 20.0});
+  s.wait();
+  const GroupStats m = s.stats(0);
+  EXPECT_EQ(m.steps + m.skipped_ticks, 500);
+  EXPECT_EQ(frames + s.stats(1).skipped_ticks, 15);
+  EXPECT_EQ(torn, 0);
+  EXPECT_EQ(backwards, 0);
+  EXPECT_LE(served, frames);  // the server hands over only what was requested
+  EXPECT_EQ(served, rv.exchanges());
 }
 
 TEST(Scheduler, SingleThreadStatisticsCountEveryCall) {

@@ -322,13 +322,17 @@ void Scheduler::thread_loop(int id) {
       if (!error_) error_ = failure;
       stop_requested_ = true;
       cv_.notify_all();
+      control_cv_.notify_all();
       break;
     }
     record(g, t_ns, n_ticks, start, end, real_time);
     g.k = k + 1;
     g.next_t_ns = g.rate.tick_ns(g.k);
     update_read_horizon();
-    cv_.notify_all();
+    // In lock-step another group may be waiting for this tick; in real time no group waits for
+    // another, so only the controller (wait(), pause()) is told.
+    if (!real_time) cv_.notify_all();
+    control_cv_.notify_all();
   }
 }
 
@@ -340,6 +344,7 @@ void Scheduler::join_threads() {
     stop_requested_ = true;
   }
   cv_.notify_all();
+  control_cv_.notify_all();
   for (auto& t : threads_) t.join();
   threads_.clear();
   if (all_done()) {
@@ -369,7 +374,7 @@ void Scheduler::wait() {
   }
   {
     std::unique_lock<std::mutex> lock(mutex_);
-    cv_.wait(lock, [&] { return stop_requested_ || all_done(); });
+    control_cv_.wait(lock, [&] { return stop_requested_ || all_done(); });
   }
   join_threads();
   rethrow_once();
@@ -387,6 +392,7 @@ void Scheduler::request_stop() {
     stop_requested_ = true;
   }
   cv_.notify_all();
+  control_cv_.notify_all();
 }
 
 void Scheduler::pause() {
@@ -397,7 +403,7 @@ void Scheduler::pause() {
     paused_ = true;
     pause_started_ = Clock::now();
   }
-  cv_.wait(lock, [&] { return in_callback_ == 0; });
+  control_cv_.wait(lock, [&] { return in_callback_ == 0; });
 }
 
 void Scheduler::resume() {

@@ -152,7 +152,8 @@ class Scheduler {
   ThreadedRun run_;
   std::vector<std::thread> threads_;
   mutable std::mutex mutex_;
-  std::condition_variable cv_;
+  std::condition_variable cv_;          // group threads wait here
+  std::condition_variable control_cv_;  // wait() and pause() wait here
   std::atomic<bool> running_{false};
   bool stop_requested_ = false;
   bool paused_ = false;
