@@ -166,7 +166,7 @@ int run(int argc, char** argv) {
     if (o.has("--on-cavity") == (o.has("--base") || o.has("--axis")))
       throw Error("give either --on-cavity U AZIMUTH_DEG or --base X Y Z --axis X Y Z");
     if (o.has("--on-cavity")) {
-      const m::WallPoint p = m::uterus_inner_wall(cavity_spec(o), o.number("--on-cavity", 0), o.number("--on-cavity", 1) * kPi / 180);
+      const m::WallPoint p = m::UterusProfile(cavity_spec(o)).inner_wall(o.number("--on-cavity", 0), o.number("--on-cavity", 1) * kPi / 180);
       s.base_center_m = p.position_m;
       s.axis = p.normal;
     } else {

@@ -24,6 +24,8 @@ double signed_volume6(const Eigen::Matrix3Xd& x, const std::array<int, 4>& t) {
 }
 
 constexpr double kPi = 3.14159265358979323846;
+// Height fraction where the smoothstep from canal to fundus width ends (UterusSpec: u_f).
+constexpr double kUFundus = 0.75;
 
 // Kuhn split: the 6 monotone paths from corner 0 to corner 7 along the three axes.
 constexpr std::array<std::array<int, 4>, 6> kKuhn = {{{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
@@ -197,56 +199,6 @@ TetMesh layered_shell(const std::string& generator, int nx, int ny, int nz, int 
   return checked(generator, std::move(m));
 }
 
-// Inner profile of the uterine cavity (see UterusSpec): (r, z) at profile angle α and its outward normal.
-class PearProfile {
- public:
-  explicit PearProfile(const UterusSpec& s) : length_(s.cavity_length_m), u_canal_(s.canal_length_m / s.cavity_length_m) {
-    const std::string g = "make_uterus";
-    if (!(s.cavity_length_m > 0)) bad(g, "cavity_length_m", "must be positive");
-    if (!(s.canal_radius_m > 0)) bad(g, "canal_radius_m", "must be positive");
-    if (!(s.fundus_radius_m > s.canal_radius_m)) bad(g, "fundus_radius_m", "must exceed canal_radius_m");
-    if (!(u_canal_ > 0 && u_canal_ < kUFundus - 0.05)) bad(g, "canal_length_m", "must be in (0, 0.7 cavity_length_m)");
-    if (!(s.wall_thickness_m > 0)) bad(g, "wall_thickness_m", "must be positive");
-    w_canal_ = s.canal_radius_m / (length_ * std::sqrt(u_canal_ * (1 - u_canal_)));
-    // Largest radius grows monotonically with w_f: bisect for fundus_radius_m.
-    double lo = w_canal_, hi = 4.0;
-    if (max_radius(lo) > s.fundus_radius_m) bad(g, "fundus_radius_m", "too small for the canal it must hold");
-    for (int it = 0; it < 60; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (max_radius(mid) < s.fundus_radius_m ? lo : hi) = mid;
-    }
-    w_fundus_ = 0.5 * (lo + hi);
-  }
-
-  Eigen::Vector2d inner(double alpha) const { return at(alpha, w_fundus_); }
-
-  Eigen::Vector2d outward_normal(double alpha) const {
-    // Central difference of the profile: α ↦ (r, z) is smooth and odd/even about both poles, so the
-    // difference stays exact in direction there (normal = ∓z).
-    constexpr double h = 1e-6;
-    const Eigen::Vector2d d = inner(alpha + h) - inner(alpha - h);
-    return Eigen::Vector2d(d.y(), -d.x()).normalized();
-  }
-
- private:
-  static constexpr double kUFundus = 0.75;
-
-  Eigen::Vector2d at(double alpha, double w_fundus) const {
-    const double u = 0.5 * (1 - std::cos(alpha));
-    const double x = std::clamp((u - u_canal_) / (kUFundus - u_canal_), 0.0, 1.0);
-    const double w = w_canal_ + (w_fundus - w_canal_) * x * x * (3 - 2 * x);
-    return {0.5 * length_ * std::sin(alpha) * w, length_ * u};
-  }
-
-  double max_radius(double w_fundus) const {
-    double r = 0;
-    for (int i = 0; i <= 2000; ++i) r = std::max(r, at(kPi * i / 2000, w_fundus).x());
-    return r;
-  }
-
-  double length_, u_canal_, w_canal_ = 0, w_fundus_ = 0;
-};
-
 // Azimuth (cos φ, sin φ) of direction d; (1, 0) on the axis, where the radius is zero anyway.
 Eigen::Vector2d azimuth(const Eigen::Vector3d& d) {
   const double rho = std::hypot(d.x(), d.y());
@@ -295,6 +247,56 @@ TetMesh make_box(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& size_m,
   return m;
 }
 
+UterusProfile::UterusProfile(const UterusSpec& s)
+    : length_(s.cavity_length_m), u_canal_(s.canal_length_m / s.cavity_length_m) {
+  const std::string g = "make_uterus";
+  if (!(s.cavity_length_m > 0)) bad(g, "cavity_length_m", "must be positive");
+  if (!(s.canal_radius_m > 0)) bad(g, "canal_radius_m", "must be positive");
+  if (!(s.fundus_radius_m > s.canal_radius_m)) bad(g, "fundus_radius_m", "must exceed canal_radius_m");
+  if (!(u_canal_ > 0 && u_canal_ < kUFundus - 0.05)) bad(g, "canal_length_m", "must be in (0, 0.7 cavity_length_m)");
+  if (!(s.wall_thickness_m > 0)) bad(g, "wall_thickness_m", "must be positive");
+  w_canal_ = s.canal_radius_m / (length_ * std::sqrt(u_canal_ * (1 - u_canal_)));
+  // The largest radius grows monotonically with w_f: bisect for fundus_radius_m.
+  double lo = w_canal_, hi = 4.0;
+  if (max_radius(lo) > s.fundus_radius_m) bad(g, "fundus_radius_m", "too small for the canal it must hold");
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (max_radius(mid) < s.fundus_radius_m ? lo : hi) = mid;
+  }
+  w_fundus_ = 0.5 * (lo + hi);
+}
+
+Eigen::Vector2d UterusProfile::inner(double alpha) const { return at(alpha, w_fundus_); }
+
+Eigen::Vector2d UterusProfile::outward_normal(double alpha) const {
+  // Central difference of the profile: α ↦ (r, z) is smooth and odd/even about both poles, so the
+  // difference stays exact in direction there (normal = ∓z).
+  constexpr double h = 1e-6;
+  const Eigen::Vector2d d = inner(alpha + h) - inner(alpha - h);
+  return Eigen::Vector2d(d.y(), -d.x()).normalized();
+}
+
+Eigen::Vector2d UterusProfile::at(double alpha, double w_fundus) const {
+  const double u = 0.5 * (1 - std::cos(alpha));
+  const double x = std::clamp((u - u_canal_) / (kUFundus - u_canal_), 0.0, 1.0);
+  const double w = w_canal_ + (w_fundus - w_canal_) * x * x * (3 - 2 * x);
+  return {0.5 * length_ * std::sin(alpha) * w, length_ * u};
+}
+
+double UterusProfile::max_radius(double w_fundus) const {
+  double r = 0;
+  for (int i = 0; i <= 2000; ++i) r = std::max(r, at(kPi * i / 2000, w_fundus).x());
+  return r;
+}
+
+WallPoint UterusProfile::inner_wall(double height_fraction, double azimuth_rad) const {
+  if (!(height_fraction >= 0 && height_fraction <= 1)) bad("UterusProfile", "height_fraction", "must be in [0, 1]");
+  const double alpha = std::acos(1 - 2 * height_fraction);
+  const Eigen::Vector2d rz = inner(alpha), n = outward_normal(alpha);
+  const double c = std::cos(azimuth_rad), sn = std::sin(azimuth_rad);
+  return {Eigen::Vector3d(rz.x() * c, rz.x() * sn, rz.y()), -Eigen::Vector3d(n.x() * c, n.x() * sn, n.y())};
+}
+
 TetMesh make_beam(double length_m, double width_m, double height_m, int nx, int ny, int nz, HexSplit split) {
   return make_box(Eigen::Vector3d(0, -0.5 * width_m, -0.5 * height_m), Eigen::Vector3d(length_m, width_m, height_m), nx,
                   ny, nz, split);
@@ -310,22 +312,13 @@ TetMesh make_ellipsoid_shell(const EllipsoidShellSpec& s) {
 }
 
 TetMesh make_uterus(const UterusSpec& s) {
-  const PearProfile profile(s);
+  const UterusProfile profile(s);
   return layered_shell("make_uterus", s.cells_across, s.cells_across, s.cells_along, s.layers, [&](const ShellNode& n) {
     const double alpha = kPi - std::acos(std::clamp(n.direction.z(), -1.0, 1.0));
     const Eigen::Vector2d rz = profile.inner(alpha) + n.t * s.wall_thickness_m * profile.outward_normal(alpha);
     const Eigen::Vector2d c = azimuth(n.direction);
     return Eigen::Vector3d(rz.x() * c.x(), rz.x() * c.y(), rz.y());
   });
-}
-
-WallPoint uterus_inner_wall(const UterusSpec& s, double height_fraction, double azimuth_rad) {
-  if (!(height_fraction >= 0 && height_fraction <= 1)) bad("uterus_inner_wall", "height_fraction", "must be in [0, 1]");
-  const PearProfile profile(s);
-  const double alpha = std::acos(1 - 2 * height_fraction);
-  const Eigen::Vector2d rz = profile.inner(alpha), n = profile.outward_normal(alpha);
-  const double c = std::cos(azimuth_rad), sn = std::sin(azimuth_rad);
-  return {Eigen::Vector3d(rz.x() * c, rz.x() * sn, rz.y()), -Eigen::Vector3d(n.x() * c, n.x() * sn, n.y())};
 }
 
 TetMesh make_polyp(const PolypSpec& s) {

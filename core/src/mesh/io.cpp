@@ -1,6 +1,8 @@
 #include "tessera/mesh/io.hpp"
 
+#include <algorithm>
 #include <charconv>
+#include <cctype>
 #include <fstream>
 
 #include "reader_common.hpp"

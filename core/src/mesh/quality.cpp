@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <vector>
 
@@ -152,9 +153,12 @@ void validate(const TetMesh& mesh, const std::string& source_name) {
   const double min_volume = kDegenerateVolumeFraction * edge * edge * edge;
   for (int e = 0; e < mesh.num_tets(); ++e) {
     const double v = signed_volume_m3(mesh, e);
-    if (std::abs(v) < min_volume)
-      fail("tet", e, "degenerate tetrahedron: |volume| " + std::to_string(std::abs(v) / min_volume * 1e-9) +
-                         " x (mean edge length)^3 is below 1e-9 x (mean edge length)^3");
+    if (std::abs(v) < min_volume) {
+      char ratio[32];
+      std::snprintf(ratio, sizeof ratio, "%.3g", std::abs(v) / (edge * edge * edge));
+      fail("tet", e, std::string("degenerate tetrahedron: |volume| = ") + ratio +
+                         " x (mean edge length)^3, below the 1e-9 threshold");
+    }
     if (v < 0) fail("tet", e, "inverted tetrahedron (negative signed volume)");
   }
   const std::vector<OrientedFace> faces = sorted_faces(mesh);

@@ -41,10 +41,16 @@ Surface extract_surface(const TetMesh& mesh) {
 }
 
 double enclosed_volume_m3(const TriMesh& surface) {
+  // Measured from the vertex centroid c (any point gives the same V for a closed surface; a nearby one
+  // avoids cancellation): V = Σ (x0 − c) · ((x1 − c) × (x2 − c)) / 6.
+  if (surface.num_vertices() == 0) return 0;
+  const Eigen::Vector3d c = surface.positions_m.rowwise().mean();
   double v = 0;
   for (int t = 0; t < surface.num_triangles(); ++t) {
     const auto& x = surface.positions_m;
-    v += x.col(surface.triangles(0, t)).dot(x.col(surface.triangles(1, t)).cross(x.col(surface.triangles(2, t))));
+    const Eigen::Vector3d a = x.col(surface.triangles(0, t)) - c, b = x.col(surface.triangles(1, t)) - c,
+                          d = x.col(surface.triangles(2, t)) - c;
+    v += a.dot(b.cross(d));
   }
   return v / 6.0;
 }

@@ -68,13 +68,28 @@ struct UterusSpec {
 };
 TetMesh make_uterus(const UterusSpec& spec);
 
-// A point of the analytic inner cavity surface at height fraction u = z / L ∈ [0, 1] and azimuth φ,
-// with the unit normal pointing into the cavity (away from the tissue): where a polyp is attached.
+// A point of a surface with its unit normal.
 struct WallPoint {
   Eigen::Vector3d position_m;
   Eigen::Vector3d normal;
 };
-WallPoint uterus_inner_wall(const UterusSpec& spec, double height_fraction, double azimuth_rad);
+
+// The analytic inner profile of UterusSpec (w_f solved once at construction; a bad spec is an Error).
+class UterusProfile {
+ public:
+  explicit UterusProfile(const UterusSpec& spec);
+  // Inner cavity surface at height fraction u = z / L ∈ [0, 1] and azimuth φ, with the unit normal
+  // pointing into the cavity (away from the tissue): where a polyp is attached.
+  WallPoint inner_wall(double height_fraction, double azimuth_rad) const;
+  // Profile angle α ∈ [0, π] → (r, z) of the inner surface, and its unit normal pointing into the tissue.
+  Eigen::Vector2d inner(double alpha) const;
+  Eigen::Vector2d outward_normal(double alpha) const;
+
+ private:
+  Eigen::Vector2d at(double alpha, double w_fundus) const;
+  double max_radius(double w_fundus) const;
+  double length_, u_canal_, w_canal_ = 0, w_fundus_ = 0;
+};
 
 // Sessile polyp: a solid half-ellipsoid with a flat circular base of radius base_radius_m centred at
 // base_center_m, rising height_m along `axis` (unit, from the wall into the cavity). Built from a

@@ -19,7 +19,7 @@ struct Surface {
 Surface extract_surface(const TetMesh& mesh);
 
 // Volume enclosed by a closed, outward-wound triangle surface, by the divergence theorem:
-// V = Σ_triangles x0 · (x1 × x2) / 6.
+// V = Σ_triangles x0 · (x1 × x2) / 6 (taken about the vertex centroid).
 double enclosed_volume_m3(const TriMesh& surface);
 
 }  // namespace tessera::mesh
