@@ -14,10 +14,12 @@
 //    group. A step's outputs count as available at the end of its step (its next tick), which is
 //    the contract of HandOver (hand_over.hpp). Group g starts its tick at t only when every other
 //    group h has completed all ticks whose end is ≤ t, i.e. t < t_h(k_h + 1) with k_h h's first
-//    unfinished tick. No group therefore runs ahead of another by more than that group's period
-//    (in particular not ahead of the master by more than one master period), the group with the
+//    unfinished tick. No group therefore runs ahead of another group h by more than one period of
+//    h (in particular not ahead of the master by more than one master period), the group with the
 //    earliest pending tick can always proceed (no deadlock), and groups that exchange data only
-//    through HandOver get exactly the single-thread results.
+//    through HandOver get exactly the single-thread results. In both threaded modes callbacks run
+//    concurrently: state shared between groups other than through HandOver / Rendezvous
+//    (sync.hpp) is a data race.
 //  - Threads paced by the wall clock (Pacing::kRealTime): tick k of a group starts at
 //    wall_anchor + (t_k − t_anchor) / real_time_factor; groups never wait for each other (the main
 //    loop never blocks on a slower engine). A group whose callback overran skips the ticks that are
