@@ -27,9 +27,10 @@ void require(bool ok, const std::string& field, const std::string& message, long
 }
 
 using Field3 = std::array<std::vector<double>, 3>;
-using PressureCG = Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper,
-                                            Eigen::IncompleteCholesky<double>>;
-using DiffusionCG = Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper>;
+// Lower: CG multiplies by the self-adjoint view of the lower triangle, a serial product (Lower|Upper
+// would run Eigen's own OpenMP loop over all cores, outside the slab scheme and its thread count).
+using PressureCG = Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::IncompleteCholesky<double>>;
+using DiffusionCG = Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower>;
 
 }  // namespace
 
@@ -58,7 +59,14 @@ struct StableFluids::Work {
   std::array<std::vector<std::uint8_t>, 3> face;  // face class per component
   std::array<std::vector<int>, 3> active;         // active faces, sorted (hence by z-layer)
   std::array<std::vector<int>, 3> active_layer;   // active[a][active_layer[a][k] .. [k+1]) lie in layer k
+  std::array<std::vector<Eigen::Vector3d>, 3> face_X;  // grid coordinates of the active faces
+  std::array<std::vector<std::uint8_t>, 3> face_colour;  // (i + j + k) & 1 of the active faces
+  std::array<std::vector<double>, 3> face_const;  // per active face: Σ 2 u_wall over no-slip solid neighbours
+  std::array<std::vector<double>, 3> face_diag;   // … and 6 + #no-slip − #free-slip solid neighbours
+  std::array<std::vector<std::uint8_t>, 3> face_known;  // bit d: neighbour d is active or boundary
   std::vector<int> fluid, fluid_layer;            // fluid cells, sorted, and per-layer offsets
+  std::vector<double> inv_neighbours;             // 1 / fluid 6-neighbour count (0 if none)
+  std::vector<std::uint8_t> fluid_colour;
   std::vector<int> ordinal;                       // padded cell -> position in `fluid`, −1 if solid
   std::vector<int> neighbours;                    // fluid 6-neighbour count per fluid cell
   std::vector<int> region;                        // connected fluid region of each fluid cell
@@ -141,10 +149,32 @@ Eigen::Vector3d face_point(const Grid& g, int a, int n) {
   return X;
 }
 
-// Departure point of the characteristic through X (grid units): x − Δt u(x), Euler or RK2 midpoint.
-Eigen::Vector3d backtrace(const Grid& g, const Field3& u, const Eigen::Vector3d& X, double dt_over_h, Backtrace bt,
-                          double sign = 1.0) {
-  const Eigen::Vector3d v = sample_velocity(g, u, X);
+// Velocity at the lower a-face of cell n: its own component, and the other two as the mean of the
+// four surrounding faces (what trilinear interpolation gives at that point, at a quarter of the cost).
+Eigen::Vector3d face_velocity(const Grid& g, const Field3& u, int a, int n) {
+  Eigen::Vector3d v;
+  const int sa = g.stride(a);
+  for (int b = 0; b < 3; ++b) {
+    if (b == a) {
+      v[b] = u[a][n];
+    } else {
+      const int sb = g.stride(b);
+      const auto& f = u[b];
+      v[b] = 0.25 * (f[n] + f[n + sb] + f[n - sa] + f[n - sa + sb]);
+    }
+  }
+  return v;
+}
+
+// Velocity at the centre of cell n: mean of the two faces per component.
+Eigen::Vector3d cell_velocity(const Grid& g, const Field3& u, int n) {
+  return {0.5 * (u[0][n] + u[0][n + 1]), 0.5 * (u[1][n] + u[1][n + g.stride(1)]), 0.5 * (u[2][n] + u[2][n + g.stride(2)])};
+}
+
+// Departure point of the characteristic through X (grid units) with velocity v there: X − Δt v/h
+// (Euler) or through the RK2 midpoint; sign = −1 traces forward.
+Eigen::Vector3d backtrace(const Grid& g, const Field3& u, const Eigen::Vector3d& X, const Eigen::Vector3d& v,
+                          double dt_over_h, Backtrace bt, double sign = 1.0) {
   if (bt == Backtrace::kEuler) return X - sign * dt_over_h * v;
   const Eigen::Vector3d mid = X - 0.5 * sign * dt_over_h * v;
   return X - sign * dt_over_h * sample_velocity(g, u, mid);
@@ -268,6 +298,13 @@ void rebuild_topology(const StableFluidsModel& m, const StableFluidsState& s, St
       w.active_layer[a][k] = static_cast<int>(p);
     }
     w.active_layer[a][nz] = static_cast<int>(w.active[a].size());
+    w.face_X[a].resize(w.active[a].size());
+    w.face_colour[a].resize(w.active[a].size());
+    for (size_t q = 0; q < w.active[a].size(); ++q) {
+      const Eigen::Vector3i c = g.cell_of_index(w.active[a][q]);
+      w.face_X[a][q] = face_point(g, a, w.active[a][q]);
+      w.face_colour[a][q] = static_cast<std::uint8_t>((c.x() + c.y() + c.z()) & 1);
+    }
   }
   w.fluid.clear();
   w.ordinal.assign(size, -1);
@@ -288,8 +325,18 @@ void rebuild_topology(const StableFluidsModel& m, const StableFluidsState& s, St
   const int nf = static_cast<int>(w.fluid.size());
   const int strides[6] = {1, -1, g.stride(1), -g.stride(1), g.stride(2), -g.stride(2)};
   w.neighbours.assign(nf, 0);
-  for (int f = 0; f < nf; ++f)
+  w.inv_neighbours.assign(nf, 0.0);
+  w.fluid_colour.resize(nf);
+  for (int f = 0; f < nf; ++f) {
     for (int d = 0; d < 6; ++d) w.neighbours[f] += cell[w.fluid[f] + strides[d]] == kFluid;
+    if (w.neighbours[f] > 0) w.inv_neighbours[f] = 1.0 / w.neighbours[f];
+    const Eigen::Vector3i c = g.cell_of_index(w.fluid[f]);
+    w.fluid_colour[f] = static_cast<std::uint8_t>((c.x() + c.y() + c.z()) & 1);
+  }
+  // Cell scratch is zero outside the fluid (the pressure sweeps rely on it).
+  std::fill(w.r.begin(), w.r.end(), 0.0);
+  std::fill(w.t0.begin(), w.t0.end(), 0.0);
+  std::fill(w.t1.begin(), w.t1.end(), 0.0);
   // Connected regions (flood fill): each is its own Neumann problem.
   w.region.assign(nf, -1);
   w.regions = 0;
@@ -438,21 +485,6 @@ void StableFluids::diffuse(double dt_s) {
   for (int a = 0; a < 3; ++a) {
     const auto& face = w.face[a];
     const std::vector<double>& b = state_.velocity_m_s[a];
-    auto stencil = [&](const std::vector<double>& x, int n, double* diag) {
-      double sum = 0.0, dg = 1.0 + 6.0 * alpha;
-      for (int d = 0; d < 3; ++d)
-        for (int sgn = -1; sgn <= 1; sgn += 2) {
-          const int m = n + sgn * st[d];
-          switch (face[m]) {
-            case kActive:
-            case kBoundary: sum += x[m]; break;
-            case kSolidNoSlip: sum += 2.0 * x[m]; dg += alpha; break;
-            default: dg -= alpha; break;
-          }
-        }
-      *diag = dg;
-      return sum;
-    };
     const auto& act = w.active[a];
     const auto& lay = w.active_layer[a];
     if (model_.diffusion.solver == LinearSolver::kPCG) {
@@ -497,6 +529,35 @@ void StableFluids::diffuse(double dt_s) {
       for (size_t r = 0; r < act.size(); ++r) state_.velocity_m_s[a][act[r]] = x[r];
       continue;
     }
+    // Per active face: which neighbours enter with their value, the no-slip wall constant and
+    // 1/(1 + α (6 + #no-slip − #free-slip)).
+    auto& known = w.face_known[a];
+    auto& cst = w.face_const[a];
+    auto& inv_diag = w.face_diag[a];
+    known.resize(act.size());
+    cst.resize(act.size());
+    inv_diag.resize(act.size());
+    const int off[6] = {st[0], -st[0], st[1], -st[1], st[2], -st[2]};
+    for (size_t p = 0; p < act.size(); ++p) {
+      std::uint8_t mask = 0;
+      double c = 0.0, k = 6.0;
+      for (int d = 0; d < 6; ++d) {
+        const int m = act[p] + off[d];
+        if (face[m] <= kBoundary) mask |= static_cast<std::uint8_t>(1u << d);
+        else if (face[m] == kSolidNoSlip) c += 2.0 * b[m], k += 1.0;
+        else k -= 1.0;
+      }
+      known[p] = mask;
+      cst[p] = alpha * c;
+      inv_diag[p] = 1.0 / (1.0 + alpha * k);
+    }
+    auto relax = [&](const std::vector<double>& x, int p) {
+      const int n = act[p];
+      const std::uint8_t mask = known[p];
+      double sum = 0.0;
+      for (int d = 0; d < 6; ++d) sum += (mask >> d & 1u) ? x[n + off[d]] : 0.0;
+      return (b[n] + alpha * sum + cst[p]) * inv_diag[p];
+    };
     std::vector<double>& x = w.a[a];
     std::vector<double>& y = w.b[a];
     for (int n : act) x[n] = b[n];
@@ -504,27 +565,17 @@ void StableFluids::diffuse(double dt_s) {
     if (model_.diffusion.solver == LinearSolver::kJacobi) {
       for (int it = 0; it < iters; ++it) {
         w.for_layers([&](int k) {
-          for (int p = lay[k]; p < lay[k + 1]; ++p) {
-            const int n = act[p];
-            double dg;
-            const double sum = stencil(x, n, &dg);
-            y[n] = (b[n] + alpha * sum) / dg;
-          }
+          for (int p = lay[k]; p < lay[k + 1]; ++p) y[act[p]] = relax(x, p);
         });
         std::swap(x, y);
       }
     } else {
+      const auto& colours = w.face_colour[a];
       for (int it = 0; it < iters; ++it)
         for (int colour = 0; colour < 2; ++colour)
           w.for_layers([&](int k) {
-            for (int p = lay[k]; p < lay[k + 1]; ++p) {
-              const int n = act[p];
-              const Eigen::Vector3i c = g.cell_of_index(n);
-              if (((c.x() + c.y() + c.z()) & 1) != colour) continue;
-              double dg;
-              const double sum = stencil(x, n, &dg);
-              x[n] = (b[n] + alpha * sum) / dg;
-            }
+            for (int p = lay[k]; p < lay[k + 1]; ++p)
+              if (colours[p] == colour) x[act[p]] = relax(x, p);
           });
     }
     std::swap(state_.velocity_m_s[a], x);
@@ -549,9 +600,8 @@ void StableFluids::advect(double dt_s) {
     const auto& lay = w.active_layer[a];
     w.for_layers([&](int k) {
       for (int p = lay[k]; p < lay[k + 1]; ++p) {
-        const int n = act[p];
-        const Eigen::Vector3d X0 = backtrace(g, u, face_point(g, a, n), s, model_.backtrace);
-        hat[a][n] = sample(g, u[a], a, X0);
+        const Eigen::Vector3d X0 = backtrace(g, u, w.face_X[a][p], face_velocity(g, u, a, act[p]), s, model_.backtrace);
+        hat[a][act[p]] = sample(g, u[a], a, X0);
       }
     });
   }
@@ -563,11 +613,12 @@ void StableFluids::advect(double dt_s) {
       w.for_layers([&](int k) {
         for (int p = lay[k]; p < lay[k + 1]; ++p) {
           const int n = act[p];
-          const Eigen::Vector3d X = face_point(g, a, n);
-          const Eigen::Vector3d X0 = backtrace(g, u, X, s, model_.backtrace);
+          const Eigen::Vector3d& X = w.face_X[a][p];
+          const Eigen::Vector3d v = face_velocity(g, u, a, n);
+          const Eigen::Vector3d X0 = backtrace(g, u, X, v, s, model_.backtrace);
           double lo, hi;
           sample(g, u[a], a, X0, &lo, &hi);
-          const Eigen::Vector3d X1 = backtrace(g, u, X, s, model_.backtrace, -1.0);  // forward trace
+          const Eigen::Vector3d X1 = backtrace(g, u, X, v, s, model_.backtrace, -1.0);  // forward trace
           const double tilde = sample(g, hat[a], a, X1);
           out[a][n] = std::clamp(hat[a][n] + 0.5 * (u[a][n] - tilde), lo, hi);
         }
@@ -667,15 +718,13 @@ FluidStepReport StableFluids::project(double dt_s) {
     rep.pressure_iterations = static_cast<int>(w.pcg->iterations());
   } else {
     const int iters = model_.pressure.iterations;
+    // Solid entries of the iterate are zero, so the sum over all six neighbours is the sum over the
+    // fluid ones (Neumann walls drop out of the stencil).
     auto update = [&](const std::vector<double>& x, int f) {
       const int n = w.fluid[f];
-      if (nb[f] == 0) return 0.0;
-      double s = 0.0;
-      for (int d = 0; d < 6; ++d) {
-        const int m = n + strides[d];
-        if (state_.cell[m] == kFluid) s += x[m];
-      }
-      return (s - h2 * r[n]) / nb[f];
+      const double s = x[n + strides[0]] + x[n + strides[1]] + x[n + strides[2]] + x[n + strides[3]] +
+                       x[n + strides[4]] + x[n + strides[5]];
+      return (s - h2 * r[n]) * w.inv_neighbours[f];
     };
     if (model_.pressure.solver == LinearSolver::kJacobi) {
       std::vector<double>& y = w.t1;
@@ -692,10 +741,8 @@ FluidStepReport StableFluids::project(double dt_s) {
       for (int it = 0; it < iters; ++it)
         for (int colour = 0; colour < 2; ++colour)
           w.for_layers([&](int k) {
-            for (int f = w.fluid_layer[k]; f < w.fluid_layer[k + 1]; ++f) {
-              const Eigen::Vector3i c = g.cell_of_index(w.fluid[f]);
-              if (((c.x() + c.y() + c.z()) & 1) == colour) dq[w.fluid[f]] = update(dq, f);
-            }
+            for (int f = w.fluid_layer[k]; f < w.fluid_layer[k + 1]; ++f)
+              if (w.fluid_colour[f] == colour) dq[w.fluid[f]] = update(dq, f);
           });
     }
     rep.pressure_iterations = iters;
@@ -827,7 +874,8 @@ FluidStepReport StableFluids::step(double dt_s) {
           const int n = w.fluid[f];
           const Eigen::Vector3i ijk = g.cell_of_index(n);
           const Eigen::Vector3d X(ijk.x() + 0.5, ijk.y() + 0.5, ijk.z() + 0.5);
-          out[n] = sample(g, c, 3, backtrace(g, state_.velocity_m_s, X, sh, model_.backtrace));
+          const Eigen::Vector3d v = cell_velocity(g, state_.velocity_m_s, n);
+          out[n] = sample(g, c, 3, backtrace(g, state_.velocity_m_s, X, v, sh, model_.backtrace));
         }
       });
       for (int n : w.fluid) c[n] = out[n];

@@ -1,0 +1,122 @@
+// Distension-fluid solver: speed/accuracy front and slab-parallel speed-up (issue 5, spec §9).
+//
+// For each grid of the paper (22³, 32×32×18, 40³, 64×64×28) and each solver setting: ms per fluid
+// step, rate [Hz], the max divergence residual, and the relative L2 velocity error after K steps
+// against the converged reference (same discretisation, PCG to 1e-10 for diffusion and pressure).
+// The case: an ellipsoidal cavity 40 mm long filling the grid, hysteroscope jet at 100 mmHg with
+// both valves open, saline, Δt = 30 ms (33 Hz fluid rate). Then the 1- vs 2-thread speed-up of the
+// default setting. Figures are printed, never asserted.
+//
+//   bench_fluid_solver [steps=20] [grids=all|small]
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "tessera/fluid/stable_fluids.hpp"
+
+using namespace tessera::fluid;
+
+namespace {
+
+struct Setting {
+  const char* name;
+  SolverSettings diffusion, pressure;
+  Advection advection = Advection::kSemiLagrangian;
+};
+
+StableFluidsModel cavity_model(const Eigen::Vector3i& cells, const Setting& s, int threads) {
+  StableFluidsModel m;
+  m.grid.cells = cells;
+  m.grid.spacing_m = 0.040 / cells.x();
+  m.diffusion = s.diffusion;
+  m.pressure = s.pressure;
+  m.advection = s.advection;
+  m.threads = threads;
+  m.initial_commands = {1.0, 1.0, 13332.0};
+  const Eigen::Vector3d size = m.grid.spacing_m * cells.cast<double>();
+  Eigen::Isometry3d tip = Eigen::Isometry3d::Identity();
+  tip.linear() = Eigen::AngleAxisd(0.5 * M_PI, Eigen::Vector3d::UnitY()).toRotationMatrix();  // jet along +x
+  tip.translation() = Eigen::Vector3d(0.2 * size.x(), 0.5 * size.y(), 0.5 * size.z());
+  m.initial_T_world_tip = tip;
+  m.inflow_radius_m = 1.5 * m.grid.spacing_m;
+  return m;
+}
+
+CellMask cavity_mask(const Grid& g) {
+  const Eigen::Vector3d size = g.spacing_m * g.cells.cast<double>();
+  const Eigen::Vector3d c = 0.5 * size, r = 0.5 * size - Eigen::Vector3d::Constant(g.spacing_m);
+  return voxelize_implicit(g, [&](const Eigen::Vector3d& x) { return (x - c).cwiseQuotient(r).squaredNorm() < 1.0; });
+}
+
+struct Run {
+  double ms_per_step = 0.0, max_div = 0.0;
+  StableFluidsState state;
+};
+
+Run run(const Eigen::Vector3i& cells, const Setting& s, int threads, int steps) {
+  StableFluidsModel m = cavity_model(cells, s, threads);
+  StableFluids f(m, cavity_mask(m.grid));
+  const double dt = 0.03;
+  f.step(dt);  // warm-up: builds solver caches
+  Run r;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 1; k < steps; ++k) r.max_div = f.step(dt).max_divergence_1_s;
+  const auto t1 = std::chrono::steady_clock::now();
+  r.ms_per_step = std::chrono::duration<double, std::milli>(t1 - t0).count() / (steps - 1);
+  r.state = f.state();
+  return r;
+}
+
+double rel_l2(const StableFluidsState& a, const StableFluidsState& ref) {
+  double num = 0.0, den = 0.0;
+  for (int c = 0; c < 3; ++c)
+    for (size_t n = 0; n < ref.velocity_m_s[c].size(); ++n) {
+      const double d = a.velocity_m_s[c][n] - ref.velocity_m_s[c][n];
+      num += d * d;
+      den += ref.velocity_m_s[c][n] * ref.velocity_m_s[c][n];
+    }
+  return den > 0 ? std::sqrt(num / den) : 0.0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int steps = argc > 1 ? std::max(3, std::atoi(argv[1])) : 20;
+  const bool small = argc > 2 && std::string(argv[2]) == "small";
+  using LS = LinearSolver;
+  const std::vector<Setting> settings = {
+      {"cheap: Jacobi 5 / Jacobi 20", {LS::kJacobi, 5, 1e-6}, {LS::kJacobi, 20, 1e-6}},
+      {"default: Jacobi 10 / Jacobi 40", {LS::kJacobi, 10, 1e-6}, {LS::kJacobi, 40, 1e-6}},
+      {"Jacobi 10 / red-black GS 40", {LS::kJacobi, 10, 1e-6}, {LS::kRedBlackGS, 40, 1e-6}},
+      {"Jacobi 10 / Jacobi 80", {LS::kJacobi, 10, 1e-6}, {LS::kJacobi, 80, 1e-6}},
+      {"Jacobi 10 / PCG 1e-4", {LS::kJacobi, 10, 1e-6}, {LS::kPCG, 1000, 1e-4}},
+      {"default + MacCormack", {LS::kJacobi, 10, 1e-6}, {LS::kJacobi, 40, 1e-6}, Advection::kMacCormack},
+  };
+  const Setting reference{"reference: PCG 1e-10 / PCG 1e-10", {LS::kPCG, 1000, 1e-10}, {LS::kPCG, 5000, 1e-10}};
+  std::vector<Eigen::Vector3i> grids = {{22, 22, 22}, {32, 32, 18}, {40, 40, 40}, {64, 64, 28}};
+  if (small) grids.resize(2);
+
+  std::printf("fluid step, saline cavity with jet, dt = 30 ms, %d steps (first one excluded from timing)\n", steps);
+  for (const Eigen::Vector3i& cells : grids) {
+    const Run ref = run(cells, reference, 1, steps);
+    std::printf("\ngrid %dx%dx%d\n  %-34s %9s %8s %12s %12s\n", cells.x(), cells.y(), cells.z(), "setting (diffusion / pressure)",
+                "ms/step", "Hz", "max|div|", "L2 err vs ref");
+    std::printf("  %-34s %9.2f %8.1f %12.3g %12s\n", reference.name, ref.ms_per_step, 1000.0 / ref.ms_per_step, ref.max_div, "0");
+    for (const Setting& s : settings) {
+      const Run r = run(cells, s, 1, steps);
+      std::printf("  %-34s %9.2f %8.1f %12.3g %12.3g\n", s.name, r.ms_per_step, 1000.0 / r.ms_per_step, r.max_div,
+                  s.advection == Advection::kMacCormack ? std::nan("") : rel_l2(r.state, ref.state));
+    }
+  }
+  std::printf("\nslab-parallel speed-up (default setting), identical fields required\n");
+  for (const Eigen::Vector3i& cells : grids) {
+    const Run one = run(cells, settings[1], 1, steps), two = run(cells, settings[1], 2, steps);
+    std::printf("  grid %dx%dx%d: 1 thread %.2f ms, 2 threads %.2f ms, speed-up %.2fx, fields %s\n", cells.x(), cells.y(),
+                cells.z(), one.ms_per_step, two.ms_per_step, one.ms_per_step / two.ms_per_step,
+                rel_l2(one.state, two.state) == 0.0 ? "identical" : "DIFFER");
+  }
+  return 0;
+}
