@@ -257,6 +257,36 @@ TEST(ReadVtk, BrokenFilesNameFileAndLine) {
   expect_read_error("no_tets.vtk", edit_line(edit_line(kVtk3, 14, "5"), 16, "5"), 26, "no tetrahedra (cell type 10)");
 }
 
+// Every prefix of every valid fixture, and a one-byte corruption at every position, either
+// reads as a valid mesh or throws tessera::Error located in the file: no crash, no other exception.
+TEST(ReadTetMesh, TruncatedOrCorruptedFixturesGiveErrorsOnly) {
+  const std::vector<std::pair<std::string, std::string>> fixtures = {
+      {"fuzz_v2.msh", kMsh2}, {"fuzz_v4.msh", kMsh4}, {"fuzz_v3.vtk", kVtk3}, {"fuzz_v5.vtk", kVtk5}};
+  int errors = 0, valid = 0;
+  auto attempt = [&](const std::string& name, const std::string& text) {
+    const fs::path p = write_fixture(name, text);
+    try {
+      const TetMesh m = read_tet_mesh(p);
+      EXPECT_GE(m.num_tets(), 1);
+      ++valid;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.context().file, p.string());
+      EXPECT_GE(e.context().line, 1) << e.what();
+      ++errors;
+    }
+  };
+  for (const auto& [name, text] : fixtures) {
+    for (std::size_t n = 0; n < text.size(); ++n) attempt(name, text.substr(0, n));
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      std::string t = text;
+      t[i] = "9- \nx."[i % 6];  // cycle through digit, sign, blank, line end, letter, point
+      attempt(name, t);
+    }
+  }
+  EXPECT_GT(errors, 1500);
+  EXPECT_GT(valid, 10);  // e.g. a dropped final newline, or a coordinate digit changed
+}
+
 TEST(ReadTetMesh, UnknownExtensionAndMissingFile) {
   EXPECT_THROW(read_tet_mesh(write_fixture("mesh.stl", "solid\n")), Error);
   try {
