@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
               << (b.incisor_skull_m - a.incisor_skull_m).z() * 1e3 << " mm\n"
               << "  hyoid tip displacement, world (y, z) " << (b.hyoid_tip_world_m - a.hyoid_tip_world_m).y() * 1e3 << ", "
               << (b.hyoid_tip_world_m - a.hyoid_tip_world_m).z() * 1e3 << " mm\n"
+              << "  larynx (thyroid + cricoid COM) displacement, world (y, z) "
+              << (b.larynx_world_m - a.larynx_world_m).y() * 1e3 << ", " << (b.larynx_world_m - a.larynx_world_m).z() * 1e3 << " mm\n"
               << "  hyoid tip minus menton height (skull) " << (b.hyoid_tip_skull_m.z() - b.menton_z_skull_m) * 1e3 << " mm\n"
               << "  min bite distance " << min_bite * 1e3 << " mm, final bite force " << b.bite_force_N << " N\n"
               << "  max constraint violation " << max_violation << " m\n"

@@ -5,7 +5,7 @@
 # Muscle optimal length l_opt = the muscle's length in the reference posture, l_max = length_ratio * l_opt
 # (spec §5.3 length calibration). Laryngeal muscle parameters are uncalibrated placeholders (spec §5.3).
 gravity_m_per_s2: [0, 0, -9.81]
-head_pivot_m: [0, -0.030, -0.040]   # near the first cervical vertebra, mid-sagittal
+head_pivot_m: [0, -0.015, -0.020]   # near the first cervical vertebra, mid-sagittal
 landmarks:
   condyle_right_m: [0.050, 0, 0]       # mandible
   upper_incisor_m: [0, 0.088, -0.038]  # skull; the lower mid-incisor (mandible) coincides with it at contact
@@ -20,7 +20,9 @@ damping:               # body viscous damping rates c/m [1/s] (spec §6 c_t, c_r
   hyoid: {linear_per_s: 60, angular_per_s: 60}
   thyroid: {linear_per_s: 60, angular_per_s: 60}
   cricoid: {linear_per_s: 60, angular_per_s: 60}
-muscle_defaults: {law: peck, passive_fraction: 0.015, damping_Ns_per_m: 0}
+# passive_fraction 0.025 is calibrated so that the rest task (0.04 % closers, gravity) settles at a 3-5 mm
+# gap (spec default 0.015, Peck 2000: 0.0115; spec §11 lists it as a calibration knob).
+muscle_defaults: {law: peck, passive_fraction: 0.025, damping_Ns_per_m: 0}
 muscles:
   AT:   # closer
     origin: {body: skull, point_m: [0.048, 0.032, 0.058]}
@@ -161,21 +163,23 @@ muscles:
     tendon_ratio: 0.50
     length_ratio: 1.285
     mirror: false
-membranes:   # axial strands F = k (l - l0) + c dl/dt, l0 = reference length (spec §4)
+membranes:   # axial strands F = k (l - l0) + c dl/dt, l0 = reference length (spec §4). The cricotracheal and
+             # cricothyroid strands are stiffer (20 000 N/m) so that the larynx does not pitch on the trachea.
   stiffness_N_per_m: 6000
   damping_Ns_per_m: 0.1
   strands:   # crossing strands, so that the network resists every translation and rotation
-    thyrohyoid_medial: {a: {body: hyoid, point_m: [0.005, 0.047, -0.091]}, b: {body: thyroid, point_m: [0.005, 0.027, -0.101]}}
-    thyrohyoid_intermediate: {a: {body: hyoid, point_m: [0.015, 0.039, -0.090]}, b: {body: thyroid, point_m: [0.014, 0.020, -0.101]}}
+    thyrohyoid_median: {a: {body: hyoid, point_m: [0.005, 0.047, -0.091]}, b: {body: thyroid, point_m: [0.005, 0.029, -0.101]}}
+    thyrohyoid_median_deep: {a: {body: hyoid, point_m: [0.005, 0.047, -0.091]}, b: {body: thyroid, point_m: [0.010, 0.024, -0.110]}}
+    thyrohyoid_intermediate: {a: {body: hyoid, point_m: [0.020, 0.028, -0.087]}, b: {body: thyroid, point_m: [0.018, 0.014, -0.101]}}
     thyrohyoid_lateral: {a: {body: hyoid, point_m: [0.022, 0.020, -0.085]}, b: {body: thyroid, point_m: [0.021, 0.004, -0.100]}}
-    thyrohyoid_cross_forward: {a: {body: hyoid, point_m: [0.022, 0.020, -0.085]}, b: {body: thyroid, point_m: [0.008, 0.026, -0.101]}}
-    thyrohyoid_cross_backward: {a: {body: hyoid, point_m: [0.006, 0.046, -0.091]}, b: {body: thyroid, point_m: [0.020, 0.008, -0.100]}}
-    cricotracheal_anterior: {a: {body: cricoid, point_m: [0.006, 0.018, -0.140]}, b: {body: sternum, point_m: [0.006, 0.018, -0.160]}}
-    cricotracheal_posterior: {a: {body: cricoid, point_m: [0.008, 0.002, -0.142]}, b: {body: sternum, point_m: [0.008, 0.002, -0.162]}}
-    cricotracheal_anterior_oblique: {a: {body: cricoid, point_m: [0.006, 0.018, -0.140]}, b: {body: sternum, point_m: [0.006, 0.032, -0.155]}}
-    cricotracheal_posterior_oblique: {a: {body: cricoid, point_m: [0.008, 0.002, -0.142]}, b: {body: sternum, point_m: [0.008, -0.012, -0.157]}}
-    cricotracheal_lateral: {a: {body: cricoid, point_m: [0.010, 0.010, -0.141]}, b: {body: sternum, point_m: [0.024, 0.010, -0.155]}}
-    cricothyroid_ligament: {a: {body: thyroid, point_m: [0.004, 0.027, -0.124]}, b: {body: cricoid, point_m: [0.004, 0.020, -0.131]}}
+    thyrohyoid_vertical: {a: {body: hyoid, point_m: [0.020, 0.028, -0.087]}, b: {body: thyroid, point_m: [0.006, 0.028, -0.101]}}
+    thyrohyoid_oblique: {a: {body: hyoid, point_m: [0.008, 0.046, -0.091]}, b: {body: thyroid, point_m: [0.020, 0.008, -0.100]}}
+    cricotracheal_anterior: {a: {body: cricoid, point_m: [0.006, 0.018, -0.140]}, b: {body: sternum, point_m: [0.006, 0.018, -0.160]}, stiffness_N_per_m: 20000}
+    cricotracheal_posterior: {a: {body: cricoid, point_m: [0.008, 0.002, -0.142]}, b: {body: sternum, point_m: [0.008, 0.002, -0.162]}, stiffness_N_per_m: 20000}
+    cricotracheal_anterior_oblique: {a: {body: cricoid, point_m: [0.006, 0.018, -0.140]}, b: {body: sternum, point_m: [0.006, 0.032, -0.155]}, stiffness_N_per_m: 20000}
+    cricotracheal_posterior_oblique: {a: {body: cricoid, point_m: [0.008, 0.002, -0.142]}, b: {body: sternum, point_m: [0.008, -0.012, -0.157]}, stiffness_N_per_m: 20000}
+    cricotracheal_lateral: {a: {body: cricoid, point_m: [0.010, 0.010, -0.141]}, b: {body: sternum, point_m: [0.024, 0.010, -0.155]}, stiffness_N_per_m: 20000}
+    cricothyroid_ligament: {a: {body: thyroid, point_m: [0.004, 0.027, -0.124]}, b: {body: cricoid, point_m: [0.004, 0.020, -0.131]}, stiffness_N_per_m: 20000}
 groups:   # functional groups (spec §5.3), space-separated muscle names; every pair name (AT) is a group too
   closers: "AT MT PT SM DM MP"
   openers: "AD AM PM ILP"

@@ -255,9 +255,10 @@ JawModel load_jaw_model(const std::filesystem::path& urdf_file, const std::files
   const scene::Params strands = membranes.child("strands");
   for (const std::string& name : strands.keys()) {
     const scene::Params s = strands.child(name);
-    Strand r{"r_" + name, attachment(s, "a"), attachment(s, "b"), k, c, 0.0};
+    Strand r{"r_" + name, attachment(s, "a"), attachment(s, "b"), s.number("stiffness_N_per_m", k, scene::Range::positive()),
+             s.number("damping_Ns_per_m", c, scene::Range::non_negative()), 0.0};
     s.finish();
-    Strand l{"l_" + name, mirror(r.a), mirror(r.b), k, c, 0.0};
+    Strand l{"l_" + name, mirror(r.a), mirror(r.b), r.stiffness_N_per_m, r.damping_Ns_per_m, 0.0};
     for (Strand* st : {&r, &l}) {
       st->rest_length_m = (st->a.point_body_m - st->b.point_body_m).norm();
       if (!(st->rest_length_m > 1e-6)) strands.fail(name, "strand end points coincide");

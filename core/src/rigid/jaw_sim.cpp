@@ -53,6 +53,168 @@ struct JawSimulator::Backend {
 };
 
 // ------------------------------------------------------------------------------------------------------
+// Constraint kinematics shared by both integrators: the rows of every plane and hinge constraint at a
+// state (Jacobian, position error, Ġu), the block-diagonal inverse mass, and the mass-weighted projection
+// of positions onto g(q) = 0 (a Gauss–Newton step, 3 iterations) and of velocities onto G u = 0.
+struct ConstraintKinematics {
+  JawSimulator& sim;
+  std::vector<int> dyn;   // model body index of each dynamic body
+  std::vector<int> slot;  // model body → dynamic slot, −1 for ground
+
+  explicit ConstraintKinematics(JawSimulator& s) : sim(s) {
+    slot.assign(s.model_.bodies.size(), -1);
+    for (std::size_t i = 0; i < s.model_.bodies.size(); ++i)
+      if (!s.model_.bodies[i].fixed) slot[i] = static_cast<int>(dyn.size()), dyn.push_back(static_cast<int>(i));
+  }
+
+  // Constraint rows at state s: Jacobian on u = [v₀ ω₀ v₁ ω₁ …], position error g, bias Ġu.
+  struct Rows {
+    Eigen::MatrixXd J;
+    Eigen::VectorXd g, bias;
+    std::vector<int> owner;  // constraint index (planes, then hinges) of each row
+  };
+  // Bilateral rows always; unilateral plane k only where include[k].
+  Rows rows(const JawState& s, const std::vector<char>& include) const {
+    const JawModel& m = sim.model_;
+    const int n = static_cast<int>(dyn.size());
+    std::vector<Eigen::RowVectorXd> J;
+    std::vector<double> g, bias;
+    Rows out;
+    auto add = [&](int owner, const Eigen::RowVectorXd& row, double gv, double b) {
+      J.push_back(row), g.push_back(gv), bias.push_back(b), out.owner.push_back(owner);
+    };
+    for (std::size_t k = 0; k < m.planes.size(); ++k) {
+      const PlaneConstraint& p = m.planes[k];
+      if (p.unilateral && !include[k]) continue;
+      const BodyState& b = s.bodies[p.point.body];
+      const Eigen::Vector3d r = b.orientation * p.point.point_body_m;
+      const Eigen::Vector3d nrm = sim.T_world_skull_.linear() * p.normal_skull;
+      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
+      const int j = slot[p.point.body];
+      row.segment<3>(6 * j) = nrm.transpose();
+      row.segment<3>(6 * j + 3) = r.cross(nrm).transpose();
+      const Eigen::Vector3d w = b.angular_velocity_rad_per_s;
+      add(static_cast<int>(k), row, nrm.dot(b.position_m + r - sim.T_world_skull_ * p.plane_point_skull_m),
+          nrm.dot(w.cross(w.cross(r))));
+    }
+    for (std::size_t k = 0; k < m.hinges.size(); ++k) {
+      const Hinge& h = m.hinges[k];
+      const int owner = static_cast<int>(m.planes.size() + k);
+      const BodyState &A = s.bodies[h.body_a], &B = s.bodies[h.body_b];
+      const int ja = slot[h.body_a], jb = slot[h.body_b];
+      const Eigen::Vector3d rA = A.orientation * (m.bodies[h.body_a].T_skull_body.inverse() * h.pivot_skull_m);
+      const Eigen::Vector3d rB = B.orientation * (m.bodies[h.body_b].T_skull_body.inverse() * h.pivot_skull_m);
+      const Eigen::Vector3d wA = A.angular_velocity_rad_per_s, wB = B.angular_velocity_rad_per_s;
+      const Eigen::Vector3d c = A.position_m + rA - B.position_m - rB;
+      const Eigen::Vector3d cb = wA.cross(wA.cross(rA)) - wB.cross(wB.cross(rB));
+      for (int d = 0; d < 3; ++d) {
+        const Eigen::Vector3d e = Eigen::Vector3d::Unit(d);
+        Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
+        row.segment<3>(6 * ja) = e.transpose();
+        row.segment<3>(6 * ja + 3) = rA.cross(e).transpose();
+        row.segment<3>(6 * jb) = -e.transpose();
+        row.segment<3>(6 * jb + 3) = -rB.cross(e).transpose();
+        add(owner, row, c[d], cb[d]);
+      }
+      // Axis alignment: a = R_A u_A stays ⟂ to two B-fixed vectors b₁, b₂ ⟂ u_B.
+      const Eigen::Vector3d uA = m.bodies[h.body_a].T_skull_body.linear().transpose() * h.axis_skull;
+      const Eigen::Vector3d uB = m.bodies[h.body_b].T_skull_body.linear().transpose() * h.axis_skull;
+      const Eigen::Vector3d a = A.orientation * uA;
+      Eigen::Vector3d p1 = uB.unitOrthogonal(), p2 = uB.cross(p1);
+      for (const Eigen::Vector3d& pb : {p1, p2}) {
+        const Eigen::Vector3d b = B.orientation * pb;
+        const Eigen::Vector3d axb = a.cross(b);
+        Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
+        row.segment<3>(6 * ja + 3) = axb.transpose();
+        row.segment<3>(6 * jb + 3) = -axb.transpose();
+        const Eigen::Vector3d daxb = (wA.cross(a)).cross(b) + a.cross(wB.cross(b));
+        add(owner, row, a.dot(b), daxb.dot(wA - wB));
+      }
+    }
+    out.J.resize(static_cast<Eigen::Index>(J.size()), 6 * n);
+    out.g.resize(static_cast<Eigen::Index>(J.size()));
+    out.bias.resize(static_cast<Eigen::Index>(J.size()));
+    for (std::size_t i = 0; i < J.size(); ++i) out.J.row(i) = J[i], out.g[i] = g[i], out.bias[i] = bias[i];
+    return out;
+  }
+
+  // Inverse mass matrix, block-diagonal: (1/m) I₃ and I_w⁻¹ = R I_body⁻¹ Rᵀ.
+  Eigen::MatrixXd inverse_mass(const JawState& s) const {
+    const int n = static_cast<int>(dyn.size());
+    Eigen::MatrixXd Minv = Eigen::MatrixXd::Zero(6 * n, 6 * n);
+    for (int j = 0; j < n; ++j) {
+      const Body& b = sim.model_.bodies[dyn[j]];
+      const Eigen::Matrix3d R = s.bodies[dyn[j]].orientation.toRotationMatrix();
+      Minv.block<3, 3>(6 * j, 6 * j) = Eigen::Matrix3d::Identity() / b.mass_kg;
+      Minv.block<3, 3>(6 * j + 3, 6 * j + 3) = R * b.principal_inertia_kg_m2.cwiseInverse().asDiagonal() * R.transpose();
+    }
+    return Minv;
+  }
+
+  // (J M⁻¹ Jᵀ)⁻¹ rhs with a tiny ridge so redundant rows (e.g. parallel TMJ and bite planes) stay solvable.
+  static Eigen::VectorXd solve_schur(const Eigen::MatrixXd& A, const Eigen::VectorXd& rhs) {
+    if (A.rows() == 0) return Eigen::VectorXd(0);
+    const double ridge = 1e-12 * std::max(1.0, A.diagonal().cwiseAbs().maxCoeff());
+    return (A + ridge * Eigen::MatrixXd::Identity(A.rows(), A.cols())).ldlt().solve(rhs);
+  }
+
+  bool is_unilateral(int owner) const {
+    return owner < static_cast<int>(sim.model_.planes.size()) && sim.model_.planes[owner].unilateral;
+  }
+
+  // Signed distance of every plane row at s (0 for hinges).
+  std::vector<double> plane_gaps(const JawState& s) const {
+    std::vector<double> g;
+    for (const PlaneConstraint& p : sim.model_.planes) {
+      const BodyState& b = s.bodies[p.point.body];
+      g.push_back((sim.T_world_skull_.linear() * p.normal_skull)
+                      .dot(b.position_m + b.orientation * p.point.point_body_m - sim.T_world_skull_ * p.plane_point_skull_m));
+    }
+    return g;
+  }
+  std::vector<char> where(const JawState& s, double below) const {
+    const std::vector<double> g = plane_gaps(s);
+    std::vector<char> out(g.size());
+    for (std::size_t k = 0; k < g.size(); ++k) out[k] = g[k] < below;
+    return out;
+  }
+
+  void project_positions(JawState& s) const {
+    for (int it = 0; it < 3; ++it) {
+      const Rows r = rows(s, where(s, 0.0));
+      const Eigen::MatrixXd MJt = inverse_mass(s) * r.J.transpose();
+      const Eigen::VectorXd d = -MJt * solve_schur(r.J * MJt, r.g);
+      for (std::size_t j = 0; j < dyn.size(); ++j) {
+        BodyState& b = s.bodies[dyn[j]];
+        b.position_m += d.segment<3>(6 * j);
+        b.orientation = (exp_map(d.segment<3>(6 * j + 3)) * b.orientation).normalized();
+      }
+    }
+  }
+
+  void project_velocities(JawState& s) const {
+    const JawModel& m = sim.model_;
+    Rows r = rows(s, std::vector<char>(m.planes.size(), 1));
+    Eigen::VectorXd u(6 * dyn.size());
+    for (std::size_t j = 0; j < dyn.size(); ++j) {
+      u.segment<3>(6 * j) = s.bodies[dyn[j]].velocity_m_per_s;
+      u.segment<3>(6 * j + 3) = s.bodies[dyn[j]].angular_velocity_rad_per_s;
+    }
+    std::vector<int> keep;  // a unilateral row only if it touches and approaches
+    for (int i = 0; i < static_cast<int>(r.owner.size()); ++i)
+      if (!is_unilateral(r.owner[i]) || (r.g[i] <= 1e-9 && r.J.row(i).dot(u) < 0.0)) keep.push_back(i);
+    Eigen::MatrixXd J(keep.size(), u.size());
+    for (std::size_t i = 0; i < keep.size(); ++i) J.row(i) = r.J.row(keep[i]);
+    const Eigen::MatrixXd MJt = inverse_mass(s) * J.transpose();
+    u -= MJt * solve_schur(J * MJt, J * u);
+    for (std::size_t j = 0; j < dyn.size(); ++j) {
+      s.bodies[dyn[j]].velocity_m_per_s = u.segment<3>(6 * j);
+      s.bodies[dyn[j]].angular_velocity_rad_per_s = u.segment<3>(6 * j + 3);
+    }
+  }
+};
+
+// ------------------------------------------------------------------------------------------------------
 // Bullet: one-row point-on-plane constraint between a dynamic body and the fixed skull (spec §3.1-3.2):
 // J = [n̂ᵀ, ((c − p) × n̂)ᵀ], target J v⁺ = −β/h · g for a bilateral row (Baumgarte at velocity level).
 // The unilateral bite row has λ ∈ [0, ∞) and target −g/h while apart (the impulse may only stop the
@@ -96,8 +258,7 @@ class PlaneRow : public btTypedConstraint {
   btScalar erp_;
 };
 
-struct BulletBackend : JawSimulator::Backend {
-  JawSimulator& sim;
+struct BulletBackend : JawSimulator::Backend, ConstraintKinematics {
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
@@ -111,7 +272,7 @@ struct BulletBackend : JawSimulator::Backend {
   std::vector<btJointFeedback> feedback;
   std::vector<Eigen::Vector3d> force, torque;
 
-  explicit BulletBackend(JawSimulator& s) : sim(s) {
+  explicit BulletBackend(JawSimulator& s) : ConstraintKinematics(s) {
     const SimOptions& o = sim.options_;
     if (o.solver == Solver::kSequentialImpulse) {
       solver = std::make_unique<btSequentialImpulseConstraintSolver>();
@@ -213,6 +374,10 @@ struct BulletBackend : JawSimulator::Backend {
       b.velocity_m_per_s = eig(bodies[i]->getLinearVelocity());
       b.angular_velocity_rad_per_s = eig(bodies[i]->getAngularVelocity());
     }
+    if (sim.options_.projection) {
+      project_positions(s);
+      load(s);
+    }
     const JawModel& m = sim.model_;
     for (std::size_t k = 0; k < m.planes.size(); ++k) {
       const Eigen::Vector3d n = sim.T_world_skull_.linear() * m.planes[k].normal_skull;
@@ -235,109 +400,11 @@ struct BulletBackend : JawSimulator::Backend {
 // solved at acceleration level, G u̇ = −Ġu, then projection of positions (Gauss–Newton on g(q) = 0,
 // mass-weighted) and velocities (G u = 0) after every step (spec §6, "Reference"). Hand-written because
 // Bullet has no higher-order integrator; it is only used to score the Bullet settings.
-struct Rk4Backend : JawSimulator::Backend {
-  JawSimulator& sim;
-  std::vector<int> dyn;         // model body index of each dynamic body
-  std::vector<int> slot;        // model body → dynamic slot, −1 for ground
+struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
   std::vector<char> touching;  // per plane: unilateral row in contact (in the active set)
   std::vector<Eigen::Vector3d> force, torque;
 
-  explicit Rk4Backend(JawSimulator& s) : sim(s) {
-    slot.assign(s.model_.bodies.size(), -1);
-    for (std::size_t i = 0; i < s.model_.bodies.size(); ++i)
-      if (!s.model_.bodies[i].fixed) slot[i] = static_cast<int>(dyn.size()), dyn.push_back(static_cast<int>(i));
-  }
-
-  // Constraint rows at state s: Jacobian on u = [v₀ ω₀ v₁ ω₁ …], position error g, bias Ġu.
-  struct Rows {
-    Eigen::MatrixXd J;
-    Eigen::VectorXd g, bias;
-    std::vector<int> owner;  // constraint index (planes, then hinges) of each row
-  };
-  // Bilateral rows always; unilateral plane k only where include[k].
-  Rows rows(const JawState& s, const std::vector<char>& include) const {
-    const JawModel& m = sim.model_;
-    const int n = static_cast<int>(dyn.size());
-    std::vector<Eigen::RowVectorXd> J;
-    std::vector<double> g, bias;
-    Rows out;
-    auto add = [&](int owner, const Eigen::RowVectorXd& row, double gv, double b) {
-      J.push_back(row), g.push_back(gv), bias.push_back(b), out.owner.push_back(owner);
-    };
-    for (std::size_t k = 0; k < m.planes.size(); ++k) {
-      const PlaneConstraint& p = m.planes[k];
-      if (p.unilateral && !include[k]) continue;
-      const BodyState& b = s.bodies[p.point.body];
-      const Eigen::Vector3d r = b.orientation * p.point.point_body_m;
-      const Eigen::Vector3d nrm = sim.T_world_skull_.linear() * p.normal_skull;
-      Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
-      const int j = slot[p.point.body];
-      row.segment<3>(6 * j) = nrm.transpose();
-      row.segment<3>(6 * j + 3) = r.cross(nrm).transpose();
-      const Eigen::Vector3d w = b.angular_velocity_rad_per_s;
-      add(static_cast<int>(k), row, nrm.dot(b.position_m + r - sim.T_world_skull_ * p.plane_point_skull_m),
-          nrm.dot(w.cross(w.cross(r))));
-    }
-    for (std::size_t k = 0; k < m.hinges.size(); ++k) {
-      const Hinge& h = m.hinges[k];
-      const int owner = static_cast<int>(m.planes.size() + k);
-      const BodyState &A = s.bodies[h.body_a], &B = s.bodies[h.body_b];
-      const int ja = slot[h.body_a], jb = slot[h.body_b];
-      const Eigen::Vector3d rA = A.orientation * (m.bodies[h.body_a].T_skull_body.inverse() * h.pivot_skull_m);
-      const Eigen::Vector3d rB = B.orientation * (m.bodies[h.body_b].T_skull_body.inverse() * h.pivot_skull_m);
-      const Eigen::Vector3d wA = A.angular_velocity_rad_per_s, wB = B.angular_velocity_rad_per_s;
-      const Eigen::Vector3d c = A.position_m + rA - B.position_m - rB;
-      const Eigen::Vector3d cb = wA.cross(wA.cross(rA)) - wB.cross(wB.cross(rB));
-      for (int d = 0; d < 3; ++d) {
-        const Eigen::Vector3d e = Eigen::Vector3d::Unit(d);
-        Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
-        row.segment<3>(6 * ja) = e.transpose();
-        row.segment<3>(6 * ja + 3) = rA.cross(e).transpose();
-        row.segment<3>(6 * jb) = -e.transpose();
-        row.segment<3>(6 * jb + 3) = -rB.cross(e).transpose();
-        add(owner, row, c[d], cb[d]);
-      }
-      // Axis alignment: a = R_A u_A stays ⟂ to two B-fixed vectors b₁, b₂ ⟂ u_B.
-      const Eigen::Vector3d uA = m.bodies[h.body_a].T_skull_body.linear().transpose() * h.axis_skull;
-      const Eigen::Vector3d uB = m.bodies[h.body_b].T_skull_body.linear().transpose() * h.axis_skull;
-      const Eigen::Vector3d a = A.orientation * uA;
-      Eigen::Vector3d p1 = uB.unitOrthogonal(), p2 = uB.cross(p1);
-      for (const Eigen::Vector3d& pb : {p1, p2}) {
-        const Eigen::Vector3d b = B.orientation * pb;
-        const Eigen::Vector3d axb = a.cross(b);
-        Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(6 * n);
-        row.segment<3>(6 * ja + 3) = axb.transpose();
-        row.segment<3>(6 * jb + 3) = -axb.transpose();
-        const Eigen::Vector3d daxb = (wA.cross(a)).cross(b) + a.cross(wB.cross(b));
-        add(owner, row, a.dot(b), daxb.dot(wA - wB));
-      }
-    }
-    out.J.resize(static_cast<Eigen::Index>(J.size()), 6 * n);
-    out.g.resize(static_cast<Eigen::Index>(J.size()));
-    out.bias.resize(static_cast<Eigen::Index>(J.size()));
-    for (std::size_t i = 0; i < J.size(); ++i) out.J.row(i) = J[i], out.g[i] = g[i], out.bias[i] = bias[i];
-    return out;
-  }
-
-  // Inverse mass matrix, block-diagonal: (1/m) I₃ and I_w⁻¹ = R I_body⁻¹ Rᵀ.
-  Eigen::MatrixXd inverse_mass(const JawState& s) const {
-    const int n = static_cast<int>(dyn.size());
-    Eigen::MatrixXd Minv = Eigen::MatrixXd::Zero(6 * n, 6 * n);
-    for (int j = 0; j < n; ++j) {
-      const Body& b = sim.model_.bodies[dyn[j]];
-      const Eigen::Matrix3d R = s.bodies[dyn[j]].orientation.toRotationMatrix();
-      Minv.block<3, 3>(6 * j, 6 * j) = Eigen::Matrix3d::Identity() / b.mass_kg;
-      Minv.block<3, 3>(6 * j + 3, 6 * j + 3) = R * b.principal_inertia_kg_m2.cwiseInverse().asDiagonal() * R.transpose();
-    }
-    return Minv;
-  }
-
-  // (J M⁻¹ Jᵀ)⁻¹ rhs with a tiny ridge so redundant rows (e.g. parallel TMJ and bite planes) stay solvable.
-  static Eigen::VectorXd solve_schur(const Eigen::MatrixXd& A, const Eigen::VectorXd& rhs) {
-    if (A.rows() == 0) return Eigen::VectorXd(0);
-    const double ridge = 1e-12 * std::max(1.0, A.diagonal().cwiseAbs().maxCoeff());
-    return (A + ridge * Eigen::MatrixXd::Identity(A.rows(), A.cols())).ldlt().solve(rhs);
-  }
+  explicit Rk4Backend(JawSimulator& s) : ConstraintKinematics(s) {}
 
   // u̇ at state s; fills λ (row forces) and the row owners.
   Eigen::VectorXd acceleration(const JawState& s, Eigen::VectorXd* lambda, Rows* rows_out) {
@@ -373,27 +440,6 @@ struct Rk4Backend : JawSimulator::Backend {
       if (rows_out) *rows_out = std::move(r);
       return a0 + MJt * lam;
     }
-  }
-
-  bool is_unilateral(int owner) const {
-    return owner < static_cast<int>(sim.model_.planes.size()) && sim.model_.planes[owner].unilateral;
-  }
-
-  // Signed distance of every plane row at s (0 for hinges).
-  std::vector<double> plane_gaps(const JawState& s) const {
-    std::vector<double> g;
-    for (const PlaneConstraint& p : sim.model_.planes) {
-      const BodyState& b = s.bodies[p.point.body];
-      g.push_back((sim.T_world_skull_.linear() * p.normal_skull)
-                      .dot(b.position_m + b.orientation * p.point.point_body_m - sim.T_world_skull_ * p.plane_point_skull_m));
-    }
-    return g;
-  }
-  std::vector<char> where(const JawState& s, double below) const {
-    const std::vector<double> g = plane_gaps(s);
-    std::vector<char> out(g.size());
-    for (std::size_t k = 0; k < g.size(); ++k) out[k] = g[k] < below;
-    return out;
   }
 
   void load(const JawState& s) override { touching = where(s, 1e-9); }
@@ -448,40 +494,10 @@ struct Rk4Backend : JawSimulator::Backend {
       sim.reactions_[k].torque_Nm += T + (s.bodies[body].position_m - point).cross(F);
     }
 
-    // Projection: positions onto g = 0 (bite included when it penetrates), then velocities onto G u = 0
-    // (the bite row only against approach: an inelastic impact).
-    for (int it = 0; it < 3; ++it) {
-      const Rows r = rows(next, where(next, 0.0));
-      const Eigen::MatrixXd Minv = inverse_mass(next);
-      const Eigen::MatrixXd MJt = Minv * r.J.transpose();
-      const Eigen::VectorXd d = -MJt * solve_schur(r.J * MJt, r.g);
-      for (std::size_t j = 0; j < dyn.size(); ++j) {
-        BodyState& b = next.bodies[dyn[j]];
-        b.position_m += d.segment<3>(6 * j);
-        b.orientation = (exp_map(d.segment<3>(6 * j + 3)) * b.orientation).normalized();
-      }
-    }
-    {
-      Rows r = rows(next, std::vector<char>(m.planes.size(), 1));
-      const Eigen::MatrixXd Minv = inverse_mass(next);
-      Eigen::VectorXd u(6 * dyn.size());
-      for (std::size_t j = 0; j < dyn.size(); ++j) {
-        u.segment<3>(6 * j) = next.bodies[dyn[j]].velocity_m_per_s;
-        u.segment<3>(6 * j + 3) = next.bodies[dyn[j]].angular_velocity_rad_per_s;
-      }
-      // Keep a unilateral row only if it touches and approaches.
-      std::vector<int> keep;
-      for (int i = 0; i < static_cast<int>(r.owner.size()); ++i)
-        if (!is_unilateral(r.owner[i]) || (r.g[i] <= 1e-9 && r.J.row(i).dot(u) < 0.0)) keep.push_back(i);
-      Eigen::MatrixXd J(keep.size(), u.size());
-      for (std::size_t i = 0; i < keep.size(); ++i) J.row(i) = r.J.row(keep[i]);
-      const Eigen::MatrixXd MJt = Minv * J.transpose();
-      u -= MJt * solve_schur(J * MJt, J * u);
-      for (std::size_t j = 0; j < dyn.size(); ++j) {
-        next.bodies[dyn[j]].velocity_m_per_s = u.segment<3>(6 * j);
-        next.bodies[dyn[j]].angular_velocity_rad_per_s = u.segment<3>(6 * j + 3);
-      }
-    }
+    // Projection: positions onto g = 0 (unilateral rows where they penetrate), then velocities onto
+    // G u = 0 (unilateral rows only against approach: an inelastic impact).
+    project_positions(next);
+    project_velocities(next);
     next.time_s = s.time_s;
     s = next;
     touching = where(s, 1e-9);
@@ -677,7 +693,13 @@ void JawSimulator::step(double dt_s) {
     }
     backend_->substep(state_, h);
     state_.time_s += h;
+    check_finite();
   }
+  std::vector<Eigen::Vector3d> f, t;
+  force_elements(state_, f, t);
+}
+
+void JawSimulator::check_finite() const {
   for (std::size_t i = 0; i < state_.bodies.size(); ++i) {
     const BodyState& b = state_.bodies[i];
     if (!b.position_m.allFinite() || !b.velocity_m_per_s.allFinite() || !b.angular_velocity_rad_per_s.allFinite() ||
@@ -690,8 +712,6 @@ void JawSimulator::step(double dt_s) {
                   c);
     }
   }
-  std::vector<Eigen::Vector3d> f, t;
-  force_elements(state_, f, t);
 }
 
 }  // namespace tessera::rigid

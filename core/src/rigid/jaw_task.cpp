@@ -67,6 +67,9 @@ std::vector<TaskSample> run_jaw_task(const JawModel& model, const JawTask& task)
     s.incisor_skull_m = sim.lower_incisor_skull_m();
     s.hyoid_tip_world_m = sim.hyoid_tip_world_m();
     s.hyoid_tip_skull_m = sim.T_world_skull().inverse() * s.hyoid_tip_world_m;
+    const int th = model.body("thyroid"), cr = model.body("cricoid");
+    const double m_th = model.bodies[th].mass_kg, m_cr = model.bodies[cr].mass_kg;
+    s.larynx_world_m = (m_th * sim.state().bodies[th].position_m + m_cr * sim.state().bodies[cr].position_m) / (m_th + m_cr);
     s.menton_z_skull_m = (sim.T_world_skull().inverse() * sim.point_world(model.menton)).z();
     s.gap_m = sim.interincisal_gap_m();
     s.bite_distance_m = sim.bite_distance_m();
@@ -94,12 +97,13 @@ void write_task_csv(const std::filesystem::path& file, const std::vector<TaskSam
     throw Error("cannot write CSV", c);
   }
   f << "t_s,incisor_x_m,incisor_y_m,incisor_z_m,hyoid_x_m,hyoid_y_m,hyoid_z_m,hyoid_skull_y_m,hyoid_skull_z_m,"
-       "menton_skull_z_m,gap_m,bite_distance_m,bite_force_N,constraint_violation_m\n";
+       "larynx_y_m,larynx_z_m,menton_skull_z_m,gap_m,bite_distance_m,bite_force_N,constraint_violation_m\n";
   f.precision(9);
   for (const TaskSample& s : samples)
     f << s.time_s << ',' << s.incisor_skull_m.x() << ',' << s.incisor_skull_m.y() << ',' << s.incisor_skull_m.z() << ','
       << s.hyoid_tip_world_m.x() << ',' << s.hyoid_tip_world_m.y() << ',' << s.hyoid_tip_world_m.z() << ','
-      << s.hyoid_tip_skull_m.y() << ',' << s.hyoid_tip_skull_m.z() << ',' << s.menton_z_skull_m << ',' << s.gap_m << ','
+      << s.hyoid_tip_skull_m.y() << ',' << s.hyoid_tip_skull_m.z() << ',' << s.larynx_world_m.y() << ','
+      << s.larynx_world_m.z() << ',' << s.menton_z_skull_m << ',' << s.gap_m << ','
       << s.bite_distance_m << ',' << s.bite_force_N << ',' << s.constraint_violation_m << '\n';
 }
 

@@ -6,7 +6,7 @@ duration_s: 1.5
 dt_s: 0.001
 sample_rate_Hz: 200
 passive_scale:
-  closers: 0.5
+  closers: 0.8   # calibrated reduction of the closers' passive tension (spec §11 knob)
 excitation:
   closers: [0, 0.0004]
   openers: [0.3, 0, 0.4, 1.0]

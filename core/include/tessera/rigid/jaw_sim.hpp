@@ -5,7 +5,8 @@
 //  - Bullet (production): btDiscreteDynamicsWorld, semi-implicit Euler with velocity-level constraints.
 //    The TMJ and bite constraints are one-row Bullet constraints (bilateral / unilateral λ ≥ 0), the
 //    cricothyroid a btHingeConstraint; the constraint problem is solved by Bullet's MLCP solver with its
-//    Dantzig or Lemke back end, or by its sequential-impulse (projected Gauss–Seidel) solver. Muscles and
+//    Dantzig or Lemke back end, or by its sequential-impulse (projected Gauss–Seidel) solver; optionally
+//    (default) followed by a mass-weighted projection of the positions onto the constraints. Muscles and
 //    strands are applied as point forces before every sub-step (explicit), so a step of dt_s is split
 //    into ⌈dt_s / max_substep_s⌉ sub-steps.
 //  - Reference: explicit RK4 on the Newton–Euler equations with acceleration-level constraint forces
@@ -35,6 +36,7 @@ struct SimOptions {
   double max_substep_s = 0.5e-3;       // Bullet: sub-step bound; RK4: the step is split the same way
   int iterations = 50;                 // Bullet solver iterations (PGS sweeps; MLCP fallback)
   double erp = 0.2;                    // Bullet constraint stabilisation β (error reduction per step)
+  bool projection = true;              // Bullet: project positions onto the constraints after each sub-step
   double head_rotation_rad = 0.0;      // backward (extension) > 0
   bool activation_dynamics = false;    // Zajac first-order activation; off: activation = excitation
 };
@@ -108,6 +110,8 @@ class JawSimulator {
   struct Backend;
 
  private:
+  void check_finite() const;  // throws tessera::Error naming the first non-finite body
+
   const JawModel& model_;
   SimOptions options_;
   muscle::Excitations excitations_;
@@ -120,6 +124,7 @@ class JawSimulator {
   int degenerate_ = 0;
   std::unique_ptr<Backend> backend_;
   friend struct BulletBackend;
+  friend struct ConstraintKinematics;
   friend struct Rk4Backend;
 };
 

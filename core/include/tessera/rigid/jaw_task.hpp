@@ -41,6 +41,7 @@ struct TaskSample {
   Eigen::Vector3d incisor_skull_m = Eigen::Vector3d::Zero();    // lower mid-incisor, skull frame
   Eigen::Vector3d hyoid_tip_world_m = Eigen::Vector3d::Zero();  // anterior hyoid tip, world (sternum) frame
   Eigen::Vector3d hyoid_tip_skull_m = Eigen::Vector3d::Zero();
+  Eigen::Vector3d larynx_world_m = Eigen::Vector3d::Zero();    // thyroid + cricoid centre of mass, world
   double menton_z_skull_m = 0.0;        // lower mandibular border at the symphysis, skull frame
   double gap_m = 0.0;                   // interincisal distance
   double bite_distance_m = 0.0;         // signed g_b

@@ -1,0 +1,191 @@
+// The seed paper's jaw tasks (spec jaw-larynx-rigid-muscle §8, §10, §12) on the shipped model, plus the
+// constraint-fidelity, symmetry and energy checks of §12 on the full jaw.
+#include "tessera/rigid/jaw_task.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "tessera/common/error.hpp"
+#include "tessera/rigid/jaw_model.hpp"
+
+namespace tessera::rigid {
+namespace {
+
+const JawModel& model() {
+  static const JawModel m = load_default_jaw_model();
+  return m;
+}
+
+std::vector<TaskSample> run(const std::string& task) {
+  return run_jaw_task(model(), load_jaw_task(jaw_data_dir() / "tasks" / (task + ".yaml")));
+}
+
+const TaskSample& at(const std::vector<TaskSample>& s, double t) {
+  return *std::min_element(s.begin(), s.end(), [&](const TaskSample& a, const TaskSample& b) {
+    return std::fabs(a.time_s - t) < std::fabs(b.time_s - t);
+  });
+}
+
+TEST(JawTasks, RestPostureGapIsThreeToFiveMillimetres) {
+  const std::vector<TaskSample> s = run("rest");
+  const TaskSample& end = s.back();
+  EXPECT_GT(end.gap_m, 3e-3);
+  EXPECT_LT(end.gap_m, 5e-3);
+  // Settled: the incisor moved less than 1 µm over the last 0.1 s (|v| < 1e-5 m/s), overshoot < 0.5 mm.
+  EXPECT_LT((end.incisor_skull_m - at(s, end.time_s - 0.1).incisor_skull_m).norm(), 1e-6);
+  double max_gap = 0.0;
+  for (const TaskSample& x : s) max_gap = std::max(max_gap, x.gap_m);
+  EXPECT_LT(max_gap - end.gap_m, 0.5e-3);
+  // Incisors apart: no bite reaction; symmetric drive keeps the incisor mid-sagittal.
+  EXPECT_EQ(end.bite_force_N, 0.0);
+  for (const TaskSample& x : s) EXPECT_LT(std::fabs(x.incisor_skull_m.x()), 1e-6);
+}
+
+TEST(JawTasks, ClosingStopsRigidlyAtTheBitePlane) {
+  const std::vector<TaskSample> s = run("close");
+  for (const TaskSample& x : s) {
+    EXPECT_GT(x.bite_distance_m, -0.05e-3) << "t = " << x.time_s;  // no penetration beyond 0.05 mm
+    EXPECT_GE(x.bite_force_N, 0.0);
+    if (x.bite_distance_m > 1e-6) {
+      EXPECT_LT(x.bite_force_N, 1e-6) << "λ_b = 0 while apart, t = " << x.time_s;
+    }
+  }
+  // Rest gap first, then contact held at 5 % and 20 % closer drive, the bite force growing with it.
+  EXPECT_GT(at(s, 0.5).gap_m, 3e-3);
+  const TaskSample &low = at(s, 0.9), &high = s.back();
+  EXPECT_LT(low.gap_m, 0.05e-3);
+  EXPECT_LT(high.gap_m, 0.05e-3);
+  EXPECT_GT(low.bite_force_N, 1.0);
+  EXPECT_GT(high.bite_force_N, 2.0 * low.bite_force_N);
+}
+
+TEST(JawTasks, ProtrusionConvergesToAForwardPosition) {
+  const std::vector<TaskSample> s = run("protrusion");
+  const TaskSample& end = s.back();
+  const double forward_m = end.incisor_skull_m.y() - s.front().incisor_skull_m.y();
+  EXPECT_GT(forward_m, 5e-3);
+  // Self-limited: steady over the last 0.2 s.
+  EXPECT_LT((end.incisor_skull_m - at(s, end.time_s - 0.2).incisor_skull_m).norm(), 1e-5);
+}
+
+TEST(JawTasks, WideGapeReachesTheReportedOpening) {
+  const std::vector<TaskSample> s = run("wide_gape");
+  const TaskSample& end = s.back();
+  // Paper: 35 mm (caption) – 38 mm (text); acceptance ±2 mm.
+  EXPECT_GT(end.gap_m, 33e-3);
+  EXPECT_LT(end.gap_m, 40e-3);
+  // Laryngeal complex (thyroid + cricoid) lowered by about 1 mm (0.5–2 mm) relative to rest (t = 0.3 s).
+  const double lowering_m = at(s, 0.3).larynx_world_m.z() - end.larynx_world_m.z();
+  EXPECT_GT(lowering_m, 0.5e-3);
+  EXPECT_LT(lowering_m, 2e-3);
+  EXPECT_LT(end.constraint_violation_m, 1e-4);
+}
+
+TEST(JawTasks, SwallowRaisesTheLarynxAndMovesItForward) {
+  const std::vector<TaskSample> s = run("swallow");
+  const TaskSample &rest = at(s, 0.5), &peak = at(s, 1.0);
+  const Eigen::Vector3d d = peak.hyoid_tip_world_m - rest.hyoid_tip_world_m;
+  EXPECT_GT(d.z(), 1e-3);
+  EXPECT_GT(d.y(), 1e-3);
+  EXPECT_LT(d.norm(), 25e-3);  // literature excursions ~1–2 cm
+  EXPECT_GT(peak.larynx_world_m.z(), rest.larynx_world_m.z());
+}
+
+TEST(JawConstraints, TmjDriftStaysBelowAMicrometreOverTenSeconds) {
+  // 10 s of rest followed by an opening-closing cycle at h = 1 ms (10⁴ steps, 2·10⁴ Bullet sub-steps).
+  JawSimulator sim(model());
+  double worst = 0.0;
+  for (int i = 0; i < 10000; ++i) {
+    const double t = sim.time_s();
+    sim.excitations().set("closers", t < 5.0 ? 0.0004 : (t < 7.0 ? 0.0 : 0.1));
+    sim.excitations().set("openers", t >= 5.0 && t < 7.0 ? 0.5 : 0.0);
+    sim.step(1e-3);
+    for (int k = 0; k < 2; ++k) {
+      const PlaneConstraint& p = model().planes[k];
+      const double g = p.normal_skull.dot(sim.T_world_skull().inverse() * sim.point_world(p.point) - p.plane_point_skull_m);
+      worst = std::max(worst, std::fabs(g));
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(JawConstraints, DriftBoundedOverOneHundredThousandSteps) {
+  // 10⁵ steps of 0.5 ms (one Bullet step each) with the sequential-impulse solver: constraint error bounded.
+  SimOptions o;
+  o.solver = Solver::kSequentialImpulse;
+  JawSimulator sim(model(), o);
+  sim.excitations().set("closers", 0.0004);
+  double worst = 0.0;
+  for (int i = 0; i < 100000; ++i) {
+    sim.step(0.5e-3);
+    if (i % 100 == 0) worst = std::max(worst, sim.constraint_violation_m());
+  }
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_LT(sim.constraint_violation_m(), 1e-5);
+}
+
+TEST(JawConstraints, SymmetricDriveKeepsTheJawMidSagittal) {
+  for (Solver s : {Solver::kDantzig, Solver::kReferenceRK4}) {
+    SimOptions o;
+    o.solver = s;
+    JawSimulator sim(model(), o);
+    sim.excitations().set("openers", 0.6);
+    sim.excitations().set("hyoid_depressors", 0.2);
+    const int mandible = model().body("mandible");
+    for (int i = 0; i < 300; ++i) {
+      sim.step(1e-3);
+      EXPECT_LT(std::fabs(sim.lower_incisor_skull_m().x()), 1e-6) << solver_name(s);
+    }
+    // Zero yaw and roll: the mandible's rotation relative to its start is about the left-right axis.
+    const Eigen::Quaterniond q0(model().bodies[mandible].T_skull_body.linear());
+    const Eigen::AngleAxisd rel(sim.state().bodies[mandible].orientation * q0.inverse());
+    EXPECT_GT(rel.angle(), 0.1) << solver_name(s);
+    EXPECT_NEAR(std::fabs(rel.axis().x()), 1.0, 1e-6) << solver_name(s);
+  }
+}
+
+TEST(JawConstraints, ReferenceConservesEnergyWithSpringsOnly) {
+  // No gravity, no damping, no muscle force (drive and passive off); the hyoid, kicked, rings on its
+  // springs and constraints. RK4 keeps the total energy constant up to its own dissipation on the
+  // stiffest strand modes, which falls as h⁴ (≈ 2 % at 0.1 ms, ≈ 2·10⁻⁵ at 25 µs over 0.2 s).
+  JawModel m = model();
+  m.gravity_m_per_s2.setZero();
+  for (MuscleElement& e : m.muscles) e.params.passive_fraction = 0.0;
+  for (Body& b : m.bodies) b.linear_damping_per_s = b.angular_damping_per_s = 0.0;
+  for (Strand& st : m.strands) st.damping_Ns_per_m = 0.0;
+  SimOptions o;
+  o.solver = Solver::kReferenceRK4;
+  o.max_substep_s = 25e-6;
+  JawSimulator sim(m, o);
+  JawState st = sim.state();
+  st.bodies[m.body("hyoid")].velocity_m_per_s = Eigen::Vector3d(0, 0.05, 0.08);
+  sim.set_state(st);
+  const double e0 = sim.mechanical_energy_J();
+  ASSERT_GT(e0, 1e-5);
+  double worst = 0.0;
+  for (int i = 0; i < 200; ++i) {
+    sim.step(1e-3);
+    worst = std::max(worst, std::fabs(sim.mechanical_energy_J() - e0));
+  }
+  EXPECT_LT(worst, 1e-4 * e0);
+}
+
+TEST(JawTasks, BadTaskFilesNameTheKey) {
+  const std::string path = ::testing::TempDir() + "bad_task.yaml";
+  std::ofstream(path) << "task: x\nduration_s: 1\ndt_s: 0.001\nexcitation:\n  closers: [0, 0.5, 0.1]\n";
+  try {
+    load_jaw_task(path);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().field, "excitation.closers");
+    EXPECT_EQ(e.context().line, 5);
+  }
+  std::ofstream(path) << "task: x\nduration_s: 1\ndt_s: 0.001\nsolver: euler\nexcitation:\n  closers: [0, 0.5]\n";
+  EXPECT_THROW(load_jaw_task(path), Error);
+}
+
+}  // namespace
+}  // namespace tessera::rigid
