@@ -11,6 +11,7 @@
 // cavity options: --length L --fundus-radius R --canal-radius R --canal-length L --wall T
 //                 --cells-across N --cells-along N --layers M
 // Lengths in metres. OUT is .msh, .vtk or .vtu. Errors print the tessera::Error message and exit 1.
+#include <cctype>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -38,8 +39,15 @@ class Options {
       const std::string name = argv[i];
       const auto it = arity.find(name);
       if (it == arity.end()) throw Error("unknown option '" + name + "'", {"", 0, "argv", i});
-      if (i + it->second >= argc) throw Error(name + " needs " + std::to_string(it->second) + " value(s)", {"", 0, "argv", i});
-      std::vector<std::string> v(argv + i + 1, argv + i + 1 + it->second);
+      std::vector<std::string> v;
+      for (int k = 1; k <= it->second; ++k) {
+        const std::string value = i + k < argc ? argv[i + k] : "";
+        // A value is anything but an option name ("-5e-3" is a value, "-o" and "--cells" are not).
+        const std::size_t dashes = value.find_first_not_of('-');
+        if (value.empty() || (dashes > 0 && dashes < value.size() && std::isalpha(static_cast<unsigned char>(value[dashes]))))
+          throw Error(name + " needs " + std::to_string(it->second) + " value(s), got " + std::to_string(k - 1), {"", 0, name, -1});
+        v.push_back(value);
+      }
       values_[name] = v;
       i += it->second;
     }
@@ -58,7 +66,8 @@ class Options {
  private:
   template <typename T>
   T parse(const std::string& name, int k) const {
-    const std::string s = text(name), v = values_.at(name)[static_cast<std::size_t>(k)];
+    text(name);  // throws when the option is missing
+    const std::string v = values_.at(name)[static_cast<std::size_t>(k)];
     std::size_t used = 0;
     T out{};
     try {
