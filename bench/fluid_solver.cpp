@@ -9,6 +9,7 @@
 //
 //   bench_fluid_solver [steps=20] [grids=all|small]
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -51,8 +52,14 @@ CellMask cavity_mask(const Grid& g) {
   return voxelize_implicit(g, [&](const Eigen::Vector3d& x) { return (x - c).cwiseQuotient(r).squaredNorm() < 1.0; });
 }
 
+double cpu_ms() {
+  timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
+
 struct Run {
-  double ms_per_step = 0.0, max_div = 0.0;
+  double ms_per_step = 0.0, cpu_ms_per_step = 0.0, max_div = 0.0;
   StableFluidsState state;
 };
 
@@ -63,9 +70,11 @@ Run run(const Eigen::Vector3i& cells, const Setting& s, int threads, int steps) 
   f.step(dt);  // warm-up: builds solver caches
   Run r;
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = cpu_ms();
   for (int k = 1; k < steps; ++k) r.max_div = f.step(dt).max_divergence_1_s;
   const auto t1 = std::chrono::steady_clock::now();
   r.ms_per_step = std::chrono::duration<double, std::milli>(t1 - t0).count() / (steps - 1);
+  r.cpu_ms_per_step = (cpu_ms() - c0) / (steps - 1);
   r.state = f.state();
   return r;
 }
@@ -99,15 +108,18 @@ int main(int argc, char** argv) {
   std::vector<Eigen::Vector3i> grids = {{22, 22, 22}, {32, 32, 18}, {40, 40, 40}, {64, 64, 28}};
   if (small) grids.resize(2);
 
-  std::printf("fluid step, saline cavity with jet, dt = 30 ms, %d steps (first one excluded from timing)\n", steps);
+  std::printf("fluid step, saline cavity with jet, dt = 30 ms, %d steps (first one excluded from timing);\n"
+              "ms/step is wall time, cpu ms the process CPU time per step (equal on an idle machine)\n", steps);
   for (const Eigen::Vector3i& cells : grids) {
     const Run ref = run(cells, reference, 1, steps);
-    std::printf("\ngrid %dx%dx%d\n  %-34s %9s %8s %12s %12s\n", cells.x(), cells.y(), cells.z(), "setting (diffusion / pressure)",
-                "ms/step", "Hz", "max|div|", "L2 err vs ref");
-    std::printf("  %-34s %9.2f %8.1f %12.3g %12s\n", reference.name, ref.ms_per_step, 1000.0 / ref.ms_per_step, ref.max_div, "0");
+    std::printf("\ngrid %dx%dx%d\n  %-34s %9s %8s %9s %12s %12s\n", cells.x(), cells.y(), cells.z(),
+                "setting (diffusion / pressure)", "ms/step", "Hz", "cpu ms", "max|div|", "L2 err vs ref");
+    std::printf("  %-34s %9.2f %8.1f %9.2f %12.3g %12s\n", reference.name, ref.ms_per_step, 1000.0 / ref.ms_per_step,
+                ref.cpu_ms_per_step, ref.max_div, "0");
     for (const Setting& s : settings) {
       const Run r = run(cells, s, 1, steps);
-      std::printf("  %-34s %9.2f %8.1f %12.3g %12.3g\n", s.name, r.ms_per_step, 1000.0 / r.ms_per_step, r.max_div,
+      std::printf("  %-34s %9.2f %8.1f %9.2f %12.3g %12.3g\n", s.name, r.ms_per_step, 1000.0 / r.ms_per_step,
+                  r.cpu_ms_per_step, r.max_div,
                   s.advection == Advection::kMacCormack ? std::nan("") : rel_l2(r.state, ref.state));
     }
   }

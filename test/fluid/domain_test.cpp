@@ -5,6 +5,7 @@
 
 #include "fluid_cases.hpp"
 #include "tessera/mesh/generate.hpp"
+#include "tessera/mesh/io.hpp"
 #include "tessera/mesh/surface.hpp"
 
 namespace tessera::fluid {
@@ -137,6 +138,54 @@ TEST(MovingWall, FluidInsideTranslatingWallFollowsIt) {
   for (int k = 0; k < 40; ++k) f.step(0.05);
   EXPECT_NEAR(f.velocity_m_s(c).y(), V.y(), 0.02 * V.y());
   EXPECT_NEAR(f.velocity_m_s(c).x(), 0.0, 0.02 * V.y());
+}
+
+}  // namespace
+}  // namespace tessera::fluid
+
+namespace tessera::fluid {
+namespace {
+
+// The shipped uterus: the cavity surface of the wall mesh, voxelised at 1.5 mm, holds the enclosed
+// volume within the voxel error, and the cavity fills under the pump with the outflow shut.
+TEST(UterusCavity, ShippedMeshVoxelisesAndFills) {
+  const mesh::TetMesh wall = mesh::read_tet_mesh(std::string(TESSERA_DATA_DIR) + "/meshes/uterus_cavity.msh");
+  const CavitySurface cav = cavity_surface(wall);
+  EXPECT_EQ(cav.mesh.num_triangles(), 528);
+  const double v_surface = mesh::enclosed_volume_m3(cav.mesh);  // outward from the cavity: positive
+  ASSERT_GT(v_surface, 0.0);
+  Eigen::Vector3d lo = cav.mesh.positions_m.rowwise().minCoeff(), hi = cav.mesh.positions_m.rowwise().maxCoeff();
+  StableFluidsModel m;
+  m.grid = grid_around(lo, hi, 1.5e-3, 1);
+  m.initial_commands = {1.0, 0.0, 13332.0};
+  Eigen::Isometry3d tip = Eigen::Isometry3d::Identity();  // scope in the canal, jet along +z
+  tip.translation() = Eigen::Vector3d(0.5 * (lo.x() + hi.x()), 0.5 * (lo.y() + hi.y()), lo.z() + 0.015);
+  m.initial_T_world_tip = tip;
+  const CellMask mask = voxelize_surface(m.grid, cav.mesh);
+  long fluid = 0;
+  for (auto c : mask) fluid += c;
+  EXPECT_NEAR(fluid * std::pow(m.grid.spacing_m, 3) / v_surface, 1.0, 0.05);
+  StableFluids f(m, mask);
+  f.set_wall(cav.mesh);
+  FluidStepReport r;
+  for (int s = 0; s < 10; ++s) r = f.step(0.03);
+  EXPECT_GT(r.max_speed_m_s, 0.0);
+  EXPECT_GT(f.hydraulics().cavity_pressure_Pa, 0.0);
+  const Eigen::Matrix3Xd F = f.wall_forces_N(cav.mesh);
+  // Net force of a uniform pressure on a closed surface vanishes; the dynamic part is small against P A.
+  double pa = 0.0;
+  for (int t = 0; t < cav.mesh.num_triangles(); ++t) {
+    const auto& T = cav.mesh.triangles.col(t);
+    pa += 0.5 * (cav.mesh.positions_m.col(T[1]) - cav.mesh.positions_m.col(T[0]))
+                    .cross(cav.mesh.positions_m.col(T[2]) - cav.mesh.positions_m.col(T[0]))
+                    .norm();
+  }
+  pa *= f.hydraulics().cavity_pressure_Pa;
+  EXPECT_LT(F.rowwise().sum().norm(), 0.05 * pa);
+}
+
+TEST(UterusCavity, SolidBlockHasNoCavity) {
+  EXPECT_THROW(cavity_surface(mesh::make_box({0, 0, 0}, {0.01, 0.01, 0.01}, 2, 2, 2)), Error);
 }
 
 }  // namespace

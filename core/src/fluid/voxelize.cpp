@@ -1,9 +1,11 @@
 #include "tessera/fluid/voxelize.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 
 #include "tessera/common/error.hpp"
+#include "tessera/mesh/surface.hpp"
 
 namespace tessera::fluid {
 
@@ -92,6 +94,53 @@ CellMask voxelize_surface(const Grid& grid, const Eigen::Matrix3Xd& positions_m,
     }
   }
   return mask;
+}
+
+CavitySurface cavity_surface(const mesh::TetMesh& wall) {
+  const mesh::Surface surf = mesh::extract_surface(wall);
+  const mesh::TriMesh& all = surf.mesh;
+  // Connected components of the boundary (union–find over the triangles' vertices).
+  std::vector<int> parent(all.num_vertices());
+  for (size_t v = 0; v < parent.size(); ++v) parent[v] = static_cast<int>(v);
+  auto find = [&](int v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (int t = 0; t < all.num_triangles(); ++t)
+    for (int c = 1; c < 3; ++c) parent[find(all.triangles(c, t))] = find(all.triangles(0, t));
+  // Signed volume per component, V = Σ x0·(x1 × x2)/6 with the tissue-outward winding: a cavity
+  // (a hole in the tissue) has V < 0.
+  std::vector<double> volume(parent.size(), 0.0);
+  for (int t = 0; t < all.num_triangles(); ++t) {
+    const Eigen::Vector3d a = all.positions_m.col(all.triangles(0, t)), b = all.positions_m.col(all.triangles(1, t)),
+                          c = all.positions_m.col(all.triangles(2, t));
+    volume[find(all.triangles(0, t))] += a.dot(b.cross(c)) / 6.0;
+  }
+  int best = -1;
+  for (size_t r = 0; r < volume.size(); ++r)
+    if (volume[r] < 0.0 && (best < 0 || volume[r] < volume[best])) best = static_cast<int>(r);
+  if (best < 0) throw Error("the wall mesh encloses no cavity (every boundary component bounds tissue)", {"", 0, "wall", -1});
+  CavitySurface out;
+  std::vector<int> local(parent.size(), -1);
+  std::vector<Eigen::Vector3i> tris;
+  for (int t = 0; t < all.num_triangles(); ++t) {
+    if (find(all.triangles(0, t)) != best) continue;
+    Eigen::Vector3i tri;
+    for (int c = 0; c < 3; ++c) {
+      const int v = all.triangles(c, t);
+      if (local[v] < 0) {
+        local[v] = static_cast<int>(out.nodes.size());
+        out.nodes.push_back(surf.nodes[v]);
+      }
+      tri[c] = local[v];
+    }
+    tris.emplace_back(tri[0], tri[2], tri[1]);  // flipped: normals out of the cavity
+  }
+  out.mesh.positions_m.resize(3, static_cast<int>(out.nodes.size()));
+  for (size_t i = 0; i < out.nodes.size(); ++i) out.mesh.positions_m.col(static_cast<int>(i)) = wall.positions_m.col(out.nodes[i]);
+  out.mesh.triangles.resize(3, static_cast<int>(tris.size()));
+  for (size_t t = 0; t < tris.size(); ++t) out.mesh.triangles.col(static_cast<int>(t)) = tris[t];
+  return out;
 }
 
 CellMask voxelize_surface(const Grid& grid, const mesh::TriMesh& surface) {

@@ -25,6 +25,17 @@ using CellMask = std::vector<std::uint8_t>;
 CellMask voxelize_surface(const Grid& grid, const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles);
 CellMask voxelize_surface(const Grid& grid, const mesh::TriMesh& surface);
 
+// The cavity of a wall mesh (the uterus: a tet shell around a closed cavity): the boundary component
+// of the tet mesh that encloses no tissue, re-wound so that its normals point out of the cavity (into
+// the wall), as set_wall() and wall_forces_N() expect. nodes[i] is the tet-mesh node of surface
+// vertex i, so the wall's node velocities can be gathered for the moving boundary. Throws
+// tessera::Error when the mesh has no enclosed cavity.
+struct CavitySurface {
+  mesh::TriMesh mesh;
+  std::vector<int> nodes;
+};
+CavitySurface cavity_surface(const mesh::TetMesh& wall);
+
 // Cells whose centres satisfy `inside` (analytic domains: boxes, channels, ellipsoids).
 CellMask voxelize_implicit(const Grid& grid, const std::function<bool(const Eigen::Vector3d&)>& inside);
 
