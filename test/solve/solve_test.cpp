@@ -66,16 +66,15 @@ TEST(BlockPattern, ReducedGatherIsTheFreeFreeSubmatrix) {
   ts::SparseMatrix A;
   Eigen::MatrixXd D;
   assemble(p, el, A, D);
-  std::vector<bool> fixed(12, false);
-  fixed[0] = fixed[7] = fixed[11] = true;
+  std::vector<bool> fixed(36, false);
+  for (int d : {0, 1, 2, 21, 22, 23, 33, 35}) fixed[d] = true;  // nodes 0 and 7, x and z of node 11
   const ts::ReducedPattern r(p, fixed);
   ts::SparseMatrix Ar = r.zero;
   r.gather(A, Ar);
-  ASSERT_EQ(r.free_nodes.size(), 9u);
+  ASSERT_EQ(r.free_dofs.size(), 28u);
   const Eigen::MatrixXd Dr = Eigen::MatrixXd(Ar);
-  for (int a = 0; a < 9; ++a)
-    for (int b = 0; b < 9; ++b)
-      EXPECT_LT((Dr.block<3, 3>(3 * a, 3 * b) - D.block<3, 3>(3 * r.free_nodes[a], 3 * r.free_nodes[b])).norm(), 1e-12);
+  for (int a = 0; a < 28; ++a)
+    for (int b = 0; b < 28; ++b) EXPECT_EQ(Dr(a, b), D(r.free_dofs[a], r.free_dofs[b]));
 }
 
 TEST(LinearSolver, EveryKindMatchesDenseCholesky) {

@@ -23,7 +23,7 @@ TEST(TissueFactory, BuildsEveryTypeFromASceneBlock) {
   EXPECT_EQ(body->positions_m().cols(), 5 * 5 * 3);
   auto* fem = dynamic_cast<FemBody*>(body.get());
   ASSERT_NE(fem, nullptr);
-  EXPECT_EQ(std::count(fem->model().fixed.begin(), fem->model().fixed.end(), true), 25);
+  EXPECT_EQ(std::count(fem->model().fixed_dof.begin(), fem->model().fixed_dof.end(), true), 3 * 25);
   EXPECT_EQ(fem->options().solver.kind, solve::SolverKind::kCgJacobi);
   body->step(0.002);
   EXPECT_LT(body->positions_m().row(2).minCoeff(), 0.0201);

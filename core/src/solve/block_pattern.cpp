@@ -75,30 +75,30 @@ int BlockPattern::pair_base(int i, int j) const {
   return zero_.outerIndexPtr()[3 * j] + 3 * static_cast<int>(it - n.begin());
 }
 
-ReducedPattern::ReducedPattern(const BlockPattern& full, const std::vector<bool>& fixed) {
-  const int n = full.num_nodes();
-  free_node_index.assign(n, -1);
-  for (int i = 0; i < n; ++i)
-    if (!fixed[i]) {
-      free_node_index[i] = static_cast<int>(free_nodes.size());
-      free_nodes.push_back(i);
+ReducedPattern::ReducedPattern(const BlockPattern& full, const std::vector<bool>& fixed_dof) {
+  const int n3 = 3 * full.num_nodes();
+  if (static_cast<int>(fixed_dof.size()) != n3) throw Error("fixed-DOF mask has the wrong size", {"", 0, "fixed_dof", -1});
+  free_dof_index.assign(n3, -1);
+  for (int d = 0; d < n3; ++d)
+    if (!fixed_dof[d]) {
+      free_dof_index[d] = static_cast<int>(free_dofs.size());
+      free_dofs.push_back(d);
     }
   const SparseMatrix& F = full.zero_matrix();
-  const int nf = static_cast<int>(free_nodes.size());
-  zero.resize(3 * nf, 3 * nf);
-  std::vector<int> outer(3 * nf + 1, 0);
+  const int nf = static_cast<int>(free_dofs.size());
+  zero.resize(nf, nf);
+  std::vector<int> outer(nf + 1, 0);
   std::vector<int> inner;
-  for (int jf = 0; jf < nf; ++jf)
-    for (int q = 0; q < 3; ++q) {
-      const int col = 3 * free_nodes[jf] + q;
-      for (int pos = F.outerIndexPtr()[col]; pos < F.outerIndexPtr()[col + 1]; ++pos) {
-        const int fi = free_node_index[F.innerIndexPtr()[pos] / 3];
-        if (fi < 0) continue;
-        inner.push_back(3 * fi + F.innerIndexPtr()[pos] % 3);
-        from_full.push_back(pos);
-      }
-      outer[3 * jf + q + 1] = static_cast<int>(inner.size());
+  for (int jf = 0; jf < nf; ++jf) {
+    const int col = free_dofs[jf];
+    for (int pos = F.outerIndexPtr()[col]; pos < F.outerIndexPtr()[col + 1]; ++pos) {
+      const int fi = free_dof_index[F.innerIndexPtr()[pos]];
+      if (fi < 0) continue;
+      inner.push_back(fi);
+      from_full.push_back(pos);
     }
+    outer[jf + 1] = static_cast<int>(inner.size());
+  }
   zero.resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
   std::copy(outer.begin(), outer.end(), zero.outerIndexPtr());
   std::copy(inner.begin(), inner.end(), zero.innerIndexPtr());

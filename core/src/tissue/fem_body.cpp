@@ -59,11 +59,36 @@ void general_element(const FemModel& m, int e, const Eigen::Matrix3Xd& x, bool w
   }
 }
 
+// Factorises A; if it is not positive definite (a hyperelastic tangent can be indefinite far from
+// rest), retries with A + τ·mean(diag A)·I for τ = 1e-8, 1e-6, …, 1 (Levenberg–Marquardt-style
+// regularisation, Nocedal & Wright, Numerical Optimization, §3.4); the Newton iteration then still
+// converges to the same solution. Throws the solver's Error if even τ = 1 fails.
+void factorize_regularised(solve::LinearSolver& solver, solve::SparseMatrix& A) {
+  try {
+    solver.factorize(A);
+    return;
+  } catch (const Error&) {
+  }
+  const double scale = A.diagonal().cwiseAbs().mean();
+  double applied = 0.0;
+  for (double tau = 1e-8;; tau *= 100.0) {
+    for (int d = 0; d < A.rows(); ++d) A.coeffRef(d, d) += (tau - applied) * scale;
+    applied = tau;
+    try {
+      solver.factorize(A);
+      return;
+    } catch (const Error&) {
+      if (tau >= 1.0) throw;
+    }
+  }
+}
+
 }  // namespace
 
 // Buffers reused across steps (no allocation in the loop).
 struct FemBody::Work {
   solve::LinearSolver solver;
+  FemEvaluation ev;
   solve::SparseMatrix K, K0, Kf, S, A;  // full stiffness, start-of-step stiffness, fibres, full system, reduced
   Eigen::Matrix3Xd f_el, f_m;
   Vec rhs, dy, guess, tmp;
@@ -124,10 +149,11 @@ void FemBody::set_state(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix
 void FemBody::set_fixed_targets(const Eigen::Matrix3Xd& target_m) {
   if (target_m.cols() != model_.num_nodes()) fail("fixed targets must have one column per node", "fixed_target_m");
   for (int i = 0; i < target_m.cols(); ++i)
-    if (model_.fixed[i]) {
-      if (!target_m.col(i).allFinite()) fail("fixed target is not finite", "fixed_target_m", i);
-      state_.fixed_target_m.col(i) = target_m.col(i);
-    }
+    for (int a = 0; a < 3; ++a)
+      if (model_.fixed_dof[3 * i + a]) {
+        if (!std::isfinite(target_m(a, i))) fail("fixed target is not finite", "fixed_target_m", i);
+        state_.fixed_target_m(a, i) = target_m(a, i);
+      }
 }
 
 void FemBody::set_activation(int muscle, double activation_N) {
@@ -156,14 +182,23 @@ double FemBody::volume_m3() const {
 }
 
 FemEvaluation FemBody::evaluate(const Eigen::Matrix3Xd& x, bool with_stiffness) const {
+  FemEvaluation out;
+  evaluate_into(x, with_stiffness, out);
+  return out;
+}
+
+void FemBody::evaluate_into(const Eigen::Matrix3Xd& x, bool with_stiffness, FemEvaluation& out) const {
   const FemModel& m = model_;
   const int n = m.num_nodes();
-  FemEvaluation out;
-  out.elastic_force_N = Eigen::Matrix3Xd::Zero(3, n);
-  out.fibre_force_N = Eigen::Matrix3Xd::Zero(3, n);
+  out.elastic_force_N.setZero(3, n);
+  out.fibre_force_N.setZero(3, n);
   if (with_stiffness) {
-    out.stiffness = m.pattern.zero_matrix();
-    out.fibre_stiffness = m.pattern.zero_matrix();
+    for (solve::SparseMatrix* K : {&out.stiffness, &out.fibre_stiffness}) {
+      if (K->nonZeros() == m.pattern.zero_matrix().nonZeros())
+        std::fill(K->valuePtr(), K->valuePtr() + K->nonZeros(), 0.0);
+      else
+        *K = m.pattern.zero_matrix();
+    }
   }
   double* Kv = with_stiffness ? out.stiffness.valuePtr() : nullptr;
   double energy = 0.0;
@@ -188,11 +223,8 @@ FemEvaluation FemBody::evaluate(const Eigen::Matrix3Xd& x, bool with_stiffness) 
         const auto dN = m.shape_gradients.block<3, 4>(0, static_cast<Eigen::Index>(e) * 4);
         const Eigen::Matrix3d F = xe * dN.transpose();
         if (F.determinant() <= 0.0) ++inverted;
-        Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-        if (m.spec.material.law == MaterialLaw::kCorotational) {
-          Eigen::Matrix3d S;
-          polar_decomposition(F, R, S);
-        }
+        const Eigen::Matrix3d R =
+            m.spec.material.law == MaterialLaw::kCorotational ? polar_rotation(F) : Eigen::Matrix3d::Identity();
         Eigen::Matrix<double, 3, 4> u = R.transpose() * xe - Xe;
         const auto& K = m.rest_stiffness[e];
         const Eigen::Map<const Eigen::Matrix<double, 12, 1>> uv(u.data());
@@ -201,9 +233,11 @@ FemEvaluation FemBody::evaluate(const Eigen::Matrix3Xd& x, bool with_stiffness) 
         for (int a = 0; a < 4; ++a) out.elastic_force_N.col(m.elements(a, e)).noalias() -= R * ku.segment<3>(3 * a);
         if (Kv)
           for (int a = 0; a < 4; ++a)
-            for (int b = 0; b < 4; ++b)
-              pat.add_block(Kv, pat.block_base(e, a, b), m.elements(b, e),
-                            R * K.block<3, 3>(3 * a, 3 * b) * R.transpose());
+            for (int b = a; b < 4; ++b) {
+              const Eigen::Matrix3d B = R * K.block<3, 3>(3 * a, 3 * b) * R.transpose();
+              pat.add_block(Kv, pat.block_base(e, a, b), m.elements(b, e), B);
+              if (b != a) pat.add_block(Kv, pat.block_base(e, b, a), m.elements(a, e), B.transpose());
+            }
         continue;
       }
       double ee;
@@ -263,7 +297,6 @@ FemEvaluation FemBody::evaluate(const Eigen::Matrix3Xd& x, bool with_stiffness) 
     pat.add_block(Fv, m.fibre_slots(2, f), i, -P);
     pat.add_block(Fv, m.fibre_slots(3, f), j, P);
   }
-  return out;
 }
 
 void FemBody::check_finite_state() const {
@@ -279,7 +312,7 @@ StepReport FemBody::step(double dt_s) {
   const int n = m.num_nodes();
   const double h = dt_s, alpha = m.spec.rayleigh_alpha_1_s, beta = m.spec.rayleigh_beta_s;
   const auto& red = m.reduced;
-  const int nf = static_cast<int>(red.free_nodes.size());
+  const int nf = static_cast<int>(red.free_dofs.size());
   StepReport report;
 
   if (options_.integrator == Integrator::kSymplecticEuler) {
@@ -288,13 +321,11 @@ StepReport FemBody::step(double dt_s) {
     Eigen::Matrix3Xd f = ev.elastic_force_N + ev.fibre_force_N + m.gravity_force_N + state_.external_force_N -
                          alpha * state_.velocities_m_s * m.mass_kg.asDiagonal();
     if (beta > 0.0) flat(f) -= beta * (ev.stiffness * flat(state_.velocities_m_s));
-    for (int i = 0; i < n; ++i) {
-      if (m.fixed[i]) {
-        state_.velocities_m_s.col(i) = (state_.fixed_target_m.col(i) - state_.positions_m.col(i)) / h;
-      } else {
-        state_.velocities_m_s.col(i) += h / m.mass_kg(i) * f.col(i);
-      }
-    }
+    for (int i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a)
+        state_.velocities_m_s(a, i) = m.fixed_dof[3 * i + a]
+                                          ? (state_.fixed_target_m(a, i) - state_.positions_m(a, i)) / h
+                                          : state_.velocities_m_s(a, i) + h / m.mass_kg(i) * f(a, i);
     state_.positions_m += h * state_.velocities_m_s;
     state_.time_s += h;
     report.inverted_elements = ev.inverted_elements;
@@ -306,16 +337,17 @@ StepReport FemBody::step(double dt_s) {
   const Eigen::Matrix3Xd x0 = state_.positions_m, v0 = state_.velocities_m_s;
   Eigen::Matrix3Xd y = Eigen::Matrix3Xd::Zero(3, n);
   Eigen::Matrix3Xd yc = Eigen::Matrix3Xd::Zero(3, n);  // Dirichlet velocities
-  for (int i = 0; i < n; ++i)
-    if (m.fixed[i]) yc.col(i) = (state_.fixed_target_m.col(i) - x0.col(i)) / h;
-  w.rhs.resize(3 * nf);
-  w.guess.resize(3 * nf);
+  for (int d = 0; d < 3 * n; ++d)
+    if (m.fixed_dof[d]) yc(d) = (state_.fixed_target_m(d) - x0(d)) / h;
+  w.rhs.resize(nf);
+  w.guess.resize(nf);
   double g0 = 0.0;
   double step_scale = 1.0;
   Eigen::Matrix3Xd dy_full = Eigen::Matrix3Xd::Zero(3, n);
   for (int k = 0; k < options_.newton_iterations; ++k) {
     const Eigen::Matrix3Xd xk = x0 + h * y;
-    FemEvaluation ev = evaluate(xk, true);
+    FemEvaluation& ev = w.ev;
+    evaluate_into(xk, true, ev);
     if (ev.invalid_element >= 0) {
       // Backtrack the last Newton update while an element of a hyperelastic law is inverted.
       if (k == 0 || step_scale < 1e-3)
@@ -329,13 +361,15 @@ StepReport FemBody::step(double dt_s) {
     report.inverted_elements = ev.inverted_elements;
     std::swap(w.K, ev.stiffness);
     std::swap(w.Kf, ev.fibre_stiffness);
-    if (k == 0) w.K0 = w.K;
+    // K₀ (damping) is K of the first iterate; keep a copy only if later iterates overwrite K.
+    if (k == 0 && options_.newton_iterations > 1) w.K0 = w.K;
+    const solve::SparseMatrix& K0m = options_.newton_iterations > 1 ? w.K0 : w.K;
     // g = M(y − v0) + h(αM y + βK₀ y) − h f(x_k)
     Eigen::Matrix3Xd g = (y - v0) * m.mass_kg.asDiagonal() + h * alpha * y * m.mass_kg.asDiagonal() -
                          h * (ev.elastic_force_N + ev.fibre_force_N + m.gravity_force_N + state_.external_force_N);
-    if (beta > 0.0) flat(g) += h * beta * (w.K0 * flat(y));
+    if (beta > 0.0 && k > 0) flat(g) += h * beta * (K0m * flat(y));  // y = 0 at k = 0
     double gnorm = 0.0;
-    for (int jf = 0; jf < nf; ++jf) gnorm += g.col(red.free_nodes[jf]).squaredNorm();
+    for (int jf = 0; jf < nf; ++jf) gnorm += g(red.free_dofs[jf]) * g(red.free_dofs[jf]);
     gnorm = std::sqrt(gnorm);
     if (k == 0) g0 = gnorm;
     report.residual = g0 > 0.0 ? gnorm / g0 : 0.0;
@@ -345,7 +379,7 @@ StepReport FemBody::step(double dt_s) {
     const int nnz = static_cast<int>(w.S.nonZeros());
     double* S = w.S.valuePtr();
     const double* K = w.K.valuePtr();
-    const double* K0 = w.K0.valuePtr();
+    const double* K0 = K0m.valuePtr();
     const double* Kf = w.Kf.valuePtr();
     const double cK = h * h, cK0 = h * beta, cF = options_.implicit_fibres ? h * h : 0.0;
     for (int p = 0; p < nnz; ++p) S[p] = cK0 * K0[p] + cK * K[p] + cF * Kf[p];
@@ -354,16 +388,16 @@ StepReport FemBody::step(double dt_s) {
     Eigen::Matrix3Xd coupling = Eigen::Matrix3Xd::Zero(3, n);
     if (k == 0 && yc.cwiseAbs().maxCoeff() > 0.0) flat(coupling) = w.S * flat(yc);
     for (int jf = 0; jf < nf; ++jf) {
-      const int i = red.free_nodes[jf];
-      w.rhs.segment<3>(3 * jf) = -g.col(i) - coupling.col(i);
-      w.guess.segment<3>(3 * jf) = k == 0 ? Eigen::Vector3d(v0.col(i)) : Eigen::Vector3d::Zero();
+      const int d = red.free_dofs[jf];
+      w.rhs(jf) = -g(d) - coupling(d);
+      w.guess(jf) = k == 0 ? v0(d) : 0.0;
     }
     red.gather(w.S, w.A);
-    w.solver.factorize(w.A);
+    factorize_regularised(w.solver, w.A);
     const solve::SolveReport sr = w.solver.solve(w.rhs, w.guess);
     report.iterations += sr.iterations;
     dy_full.setZero();
-    for (int jf = 0; jf < nf; ++jf) dy_full.col(red.free_nodes[jf]) = w.guess.segment<3>(3 * jf);
+    for (int jf = 0; jf < nf; ++jf) dy_full(red.free_dofs[jf]) = w.guess(jf);
     if (k == 0) dy_full += yc;
     y += dy_full;
   }
@@ -384,20 +418,20 @@ StepReport FemBody::solve_static(int max_iterations, double tolerance) {
   Work& w = *work_;
   const int n = m.num_nodes();
   const auto& red = m.reduced;
-  const int nf = static_cast<int>(red.free_nodes.size());
+  const int nf = static_cast<int>(red.free_dofs.size());
   StepReport report;
   Eigen::Matrix3Xd& x = state_.positions_m;
   Eigen::Matrix3Xd dc = Eigen::Matrix3Xd::Zero(3, n);
-  for (int i = 0; i < n; ++i)
-    if (m.fixed[i]) dc.col(i) = state_.fixed_target_m.col(i) - x.col(i);
+  for (int d = 0; d < 3 * n; ++d)
+    if (m.fixed_dof[d]) dc(d) = state_.fixed_target_m(d) - x(d);
   auto free_norm = [&](const Eigen::Matrix3Xd& r) {
     double s = 0.0;
-    for (int jf = 0; jf < nf; ++jf) s += r.col(red.free_nodes[jf]).squaredNorm();
+    for (int jf = 0; jf < nf; ++jf) s += r(red.free_dofs[jf]) * r(red.free_dofs[jf]);
     return std::sqrt(s);
   };
   const double load = std::max(free_norm(m.gravity_force_N + state_.external_force_N), 1e-300);
-  w.rhs.resize(3 * nf);
-  w.guess.resize(3 * nf);
+  w.rhs.resize(nf);
+  w.guess.resize(nf);
   FemEvaluation ev = evaluate(x, true);
   if (ev.invalid_element >= 0) fail("element inverted (J <= 0) in the initial configuration", "positions_m", ev.invalid_element);
   for (int k = 0; k < max_iterations; ++k) {
@@ -411,16 +445,13 @@ StepReport FemBody::solve_static(int max_iterations, double tolerance) {
     for (int p = 0; p < nnz; ++p) w.S.valuePtr()[p] += ev.fibre_stiffness.valuePtr()[p];
     Eigen::Matrix3Xd coupling = Eigen::Matrix3Xd::Zero(3, n);
     if (k == 0 && dc.cwiseAbs().maxCoeff() > 0.0) flat(coupling) = w.S * flat(dc);
-    for (int jf = 0; jf < nf; ++jf) {
-      const int i = red.free_nodes[jf];
-      w.rhs.segment<3>(3 * jf) = r.col(i) - coupling.col(i);
-    }
+    for (int jf = 0; jf < nf; ++jf) w.rhs(jf) = r(red.free_dofs[jf]) - coupling(red.free_dofs[jf]);
     w.guess.setZero();
     red.gather(w.S, w.A);
-    w.solver.factorize(w.A);
+    factorize_regularised(w.solver, w.A);
     report.iterations += w.solver.solve(w.rhs, w.guess).iterations;
     Eigen::Matrix3Xd dx = Eigen::Matrix3Xd::Zero(3, n);
-    for (int jf = 0; jf < nf; ++jf) dx.col(red.free_nodes[jf]) = w.guess.segment<3>(3 * jf);
+    for (int jf = 0; jf < nf; ++jf) dx(red.free_dofs[jf]) = w.guess(jf);
     if (k == 0) dx += dc;
     // Backtracking: halve the update until the law is defined and the residual does not grow. The
     // first update (which also carries the Dirichlet displacement) is only checked for validity.

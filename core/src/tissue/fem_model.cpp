@@ -144,18 +144,24 @@ FemModel FemModel::build(const mesh::TetMesh& mesh_in, const FemSpec& spec_in) {
   m.gravity_force_N = spec.gravity_m_s2 * m.mass_kg.transpose();
 
   // Dirichlet nodes; a mid-edge node is fixed iff both its corners are.
-  m.fixed.assign(n, false);
+  m.fixed_dof.assign(3 * static_cast<std::size_t>(n), false);
   for (int i : spec.fixed_nodes) {
     if (i < 0 || i >= nc) fail("fixed node index out of range", "fixed_nodes", i);
-    m.fixed[i] = true;
+    for (int a = 0; a < 3; ++a) m.fixed_dof[3 * i + a] = true;
+  }
+  for (const auto& [i, a] : spec.fixed_components) {
+    if (i < 0 || i >= nc || a < 0 || a > 2) fail("fixed component out of range", "fixed_components", i);
+    m.fixed_dof[3 * i + a] = true;
   }
   if (spec.element_order == 2)
     for (int e = 0; e < nt; ++e)
       for (int k = 0; k < 6; ++k)
-        if (m.fixed[m.elements(kEdges[k][0], e)] && m.fixed[m.elements(kEdges[k][1], e)]) m.fixed[m.elements(4 + k, e)] = true;
+        for (int a = 0; a < 3; ++a)
+          if (m.fixed_dof[3 * m.elements(kEdges[k][0], e) + a] && m.fixed_dof[3 * m.elements(kEdges[k][1], e) + a])
+            m.fixed_dof[3 * m.elements(4 + k, e) + a] = true;
 
   m.pattern = solve::BlockPattern(n, m.elements);
-  m.reduced = solve::ReducedPattern(m.pattern, m.fixed);
+  m.reduced = solve::ReducedPattern(m.pattern, m.fixed_dof);
   m.diagonal_slot.resize(3 * static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i)
     for (int p = 0; p < 3; ++p) m.diagonal_slot[3 * i + p] = m.pattern.pair_base(i, i) + p * m.pattern.column_stride(i) + p;

@@ -117,17 +117,31 @@ std::string material_law_name(MaterialLaw law) {
   return "";
 }
 
-void polar_decomposition(const Eigen::Matrix3d& F, Eigen::Matrix3d& R, Eigen::Matrix3d& S) {
+Eigen::Matrix3d polar_rotation(const Eigen::Matrix3d& F) {
+  const double scale = F.squaredNorm() / 3.0;
+  const double det = F.determinant();
+  if (det > 1e-6 * scale * std::sqrt(scale)) {
+    Eigen::Matrix3d X = F;
+    for (int k = 0; k < 30; ++k) {
+      const Eigen::Matrix3d H = cofactor(X);  // X⁻ᵀ = cof(X) / det X
+      const double d = X.col(0).dot(H.col(0));
+      const double zeta = std::cbrt(1.0 / d);
+      const Eigen::Matrix3d Xn = 0.5 * (zeta * X + H / (zeta * d));
+      const double change = (Xn - X).squaredNorm();
+      X = Xn;
+      if (change < 1e-28) return X;
+    }
+  }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix3d U = svd.matrixU();
-  const Eigen::Matrix3d& V = svd.matrixV();
-  Eigen::Vector3d sigma = svd.singularValues();
-  if ((U * V.transpose()).determinant() < 0.0) {
-    U.col(2) = -U.col(2);  // singular values are sorted, index 2 is the smallest
-    sigma(2) = -sigma(2);
-  }
-  R = U * V.transpose();
-  S = V * sigma.asDiagonal() * V.transpose();
+  if ((U * svd.matrixV().transpose()).determinant() < 0.0) U.col(2) = -U.col(2);  // index 2: smallest σ
+  return U * svd.matrixV().transpose();
+}
+
+void polar_decomposition(const Eigen::Matrix3d& F, Eigen::Matrix3d& R, Eigen::Matrix3d& S) {
+  R = polar_rotation(F);
+  const Eigen::Matrix3d RtF = R.transpose() * F;
+  S = 0.5 * (RtF + RtF.transpose());
 }
 
 StressResult stress(const Material& m, const Eigen::Matrix3d& F) {

@@ -60,16 +60,17 @@ class BlockPattern {
   std::vector<std::vector<int>> colours_;
 };
 
-// The free-node restriction of a BlockPattern: the reduced matrix over free DOFs and, for each of its
-// stored values, the index of the same entry in the full value array.
+// The restriction of a BlockPattern to its free (non-Dirichlet) DOFs: the reduced matrix and, for
+// each of its stored values, the index of the same entry in the full value array.
 struct ReducedPattern {
-  SparseMatrix zero;                 // reduced 3f × 3f matrix, values zero
-  std::vector<int> from_full;        // reduced value k = full value from_full[k]
-  std::vector<int> free_node_index;  // full node -> free index, or -1 for a fixed node
-  std::vector<int> free_nodes;       // free index -> full node
+  SparseMatrix zero;                // reduced f × f matrix, values zero
+  std::vector<int> from_full;       // reduced value k = full value from_full[k]
+  std::vector<int> free_dof_index;  // full DOF (3·node + axis) -> free index, or -1 if fixed
+  std::vector<int> free_dofs;       // free index -> full DOF
 
   ReducedPattern() = default;
-  ReducedPattern(const BlockPattern& full, const std::vector<bool>& fixed);
+  // `fixed_dof` has one entry per DOF (3 · num_nodes).
+  ReducedPattern(const BlockPattern& full, const std::vector<bool>& fixed_dof);
   // Writes the reduced values gathered from a full value array into `reduced`.
   void gather(const SparseMatrix& full, SparseMatrix& reduced) const;
 };

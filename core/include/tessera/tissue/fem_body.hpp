@@ -73,7 +73,7 @@ class FemBody : public DeformableBody {
 
   // Overwrites positions and velocities (all nodes, 3 × num_nodes); throws on non-finite values.
   void set_state(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xd& velocities_m_s);
-  // Targets of the Dirichlet nodes (columns of non-fixed nodes are ignored): moving attachments.
+  // Targets of the Dirichlet DOFs (entries of free DOFs are ignored): moving attachments.
   void set_fixed_targets(const Eigen::Matrix3Xd& target_m);
   // Muscle activation level a_m [N] (≥ 0: negative fibre tension would break the SPD guarantee).
   void set_activation(int muscle, double activation_N);
@@ -87,6 +87,7 @@ class FemBody : public DeformableBody {
 
  private:
   struct Work;
+  void evaluate_into(const Eigen::Matrix3Xd& positions_m, bool with_stiffness, FemEvaluation& out) const;
   void check_finite_state() const;
   FemModel model_;
   FemOptions options_;

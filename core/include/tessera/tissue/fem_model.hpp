@@ -36,6 +36,8 @@ struct FemSpec {
   double rayleigh_beta_s = 0.0;
   Eigen::Vector3d gravity_m_s2 = Eigen::Vector3d::Zero();
   std::vector<int> fixed_nodes;  // Dirichlet corner nodes (mid-edge nodes follow their two corners)
+  // Single Dirichlet components (corner node, axis 0..2), e.g. a sliding clamp or a symmetry plane.
+  std::vector<std::pair<int, int>> fixed_components;
   std::vector<MuscleSpec> muscles;
   // Load-time element checks (spec tongue §8.14): reject V ≤ min_volume_m3 and slivers whose
   // quality 6√2 V / l_rms³ (1 for a regular tet) is below min_quality.
@@ -54,7 +56,7 @@ struct FemModel {
   std::vector<Eigen::Matrix<double, 12, 12>> rest_stiffness;  // order 1, linear/corotational laws
   Eigen::VectorXd mass_kg;            // lumped, per node
   Eigen::Matrix3Xd gravity_force_N;   // m_i g
-  std::vector<bool> fixed;            // per node
+  std::vector<bool> fixed_dof;        // per DOF 3·node + axis
   solve::BlockPattern pattern;
   solve::ReducedPattern reduced;      // free-node system
   std::vector<int> diagonal_slot;     // per DOF: position of (d, d) in the full value array

@@ -51,8 +51,13 @@ struct StressResult {
   Eigen::Matrix3d R;            // polar rotation (corotational), identity otherwise
 };
 
-// Polar decomposition F = R S by SVD; if det(U Vᵀ) < 0 the column of U of the smallest singular
-// value is negated, so det R = +1 also for inverted elements (S then has a negative eigenvalue).
+// Polar decomposition F = R S, det R = +1. For well-conditioned det F > 0 by Higham's Newton
+// iteration with determinant scaling, X ← ½(ζX + ζ⁻¹X⁻ᵀ), ζ = |det X|^(−1/3) (Higham, "Computing the
+// polar decomposition — with applications", SIAM J. Sci. Stat. Comput. 7, 1986; Byers & Xu 2008),
+// which converges quadratically to machine precision; otherwise (inverted or nearly flat elements) by
+// SVD with the reflection fix: if det(U Vᵀ) < 0 the column of U of the smallest singular value is
+// negated, so det R = +1 also for inverted elements (S then has a negative eigenvalue).
+Eigen::Matrix3d polar_rotation(const Eigen::Matrix3d& F);
 void polar_decomposition(const Eigen::Matrix3d& F, Eigen::Matrix3d& R, Eigen::Matrix3d& S);
 
 StressResult stress(const Material& m, const Eigen::Matrix3d& F);

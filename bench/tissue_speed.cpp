@@ -1,0 +1,69 @@
+// Per-step cost of the stiffness-warped (corotational) implicit Euler step on one core, per solver
+// and mesh size: the demo block (~1.5k tets, goal 500–1000 Hz), the tongue-sized body (3.6k tets,
+// goal <= 10 ms), 10k and 50k tets. Usage: bench_tissue_speed [--quick] [--csv out.csv] [--cells N] [--solver NAME] [--tolerance TOL]
+#include <omp.h>
+
+#include <cstring>
+
+#include "harness/sweep.hpp"
+#include "tessera/mesh/generate.hpp"
+#include "tessera/tissue/fem_body.hpp"
+
+using namespace tessera;
+
+int main(int argc, char** argv) {
+  bool quick = false;
+  std::string csv = "tissue_speed.csv", cells_only, solver_only;
+  double tolerance = 1e-6;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--quick")) quick = true;
+    if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    if (!std::strcmp(argv[i], "--cells") && i + 1 < argc) cells_only = argv[++i];
+    if (!std::strcmp(argv[i], "--solver") && i + 1 < argc) solver_only = argv[++i];
+    if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = std::atof(argv[++i]);
+  }
+  omp_set_num_threads(1);
+  // Meshes: block 0.04 × 0.04 × 0.02 m with n × n × n/2 cells, 6 tets per cell.
+  std::vector<std::string> sizes = {"8", "12", "16"};
+  if (!quick) sizes = {"8", "12", "16", "20", "32"};
+  std::vector<std::string> solvers = {"ldlt", "cg", "cg_jacobi", "cg_ichol"};
+  if (!cells_only.empty()) sizes = {cells_only};
+  if (!solver_only.empty()) solvers = {solver_only};
+  bench::Sweep sweep("tissue_speed", {{"cells", sizes}, {"solver", solvers}}, "-");
+  sweep.run([&](const bench::Config& c) {
+    const int n = std::stoi(c.at("cells"));
+    const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.04, 0.04, 0.02), n, n, n / 2);
+    tissue::FemSpec s;
+    s.material.law = tissue::MaterialLaw::kCorotational;
+    s.material.young_modulus_Pa = 5e3;
+    s.material.poisson_ratio = 0.45;
+    s.rayleigh_alpha_1_s = 1.0;
+    s.rayleigh_beta_s = 0.01;
+    s.gravity_m_s2 = Eigen::Vector3d(0, 0, -9.81);
+    for (int i = 0; i < box.num_nodes(); ++i)
+      if (box.positions_m(2, i) < 1e-9) s.fixed_nodes.push_back(i);
+    tissue::FemOptions o;
+    o.solver.kind = solve::solver_kind(c.at("solver"));
+    o.solver.tolerance = tolerance;
+    tissue::FemBody body(tissue::FemModel::build(box, s), o);
+    Eigen::Matrix3Xd f = Eigen::Matrix3Xd::Zero(3, box.num_nodes());
+    f(2, box.num_nodes() - 1 - n / 2) = -0.05;  // a probe pushing on the top face
+    body.set_external_forces(f);
+    const double dt = 0.002;
+    int iters = 0, steps = 0;
+    const int nsteps = n >= 20 ? 10 : 50;
+    body.step(dt);
+    const bench::Timing t = bench::time_ms([&] { iters += body.step(dt).iterations; ++steps; }, nsteps);
+    const double ms = t.cpu_ms;
+    bench::PointResult r;
+    r.cost_ms = ms;
+    r.extra["wall_ms"] = t.wall_ms;
+    r.extra["tets"] = box.num_tets();
+    r.extra["dofs"] = 3.0 * (box.num_nodes() - s.fixed_nodes.size());
+    r.extra["iterations"] = static_cast<double>(iters) / steps;
+    r.extra["rate_Hz"] = 1000.0 / ms;
+    return r;
+  });
+  sweep.write_csv(csv);
+  return 0;
+}
