@@ -44,7 +44,7 @@ TetMesh checked(const std::string& generator, TetMesh m) {
   try {
     validate(m, generator);
   } catch (const Error& e) {
-    throw Error("these parameters give an invalid mesh (" + e.message() + "); use more cells or a thinner wall",
+    throw Error("these parameters give an invalid mesh (" + e.message() + "); use more cells, or a thinner wall",
                 e.context());
   }
   return m;
