@@ -84,6 +84,17 @@ TEST(JawTasks, WideGapeReachesTheReportedOpening) {
   EXPECT_LT(end.constraint_violation_m, 1e-4);
 }
 
+TEST(JawTasks, HeadRotationWidensTheGape) {
+  // Paper: 50–51 mm with the head 15° back vs 35–38 mm upright. This model opens wider with the head
+  // back (the hyoid stays with the sternum while the mandible turns away from it) and lowers the larynx
+  // by about 1 mm, but overshoots the 50–51 mm figure (see data/jaw/tasks/wide_gape_head15.yaml).
+  const std::vector<TaskSample> up = run("wide_gape"), back = run("wide_gape_head15");
+  EXPECT_GT(back.back().gap_m, up.back().gap_m + 8e-3);
+  const double lowering_m = at(back, 0.3).larynx_world_m.z() - back.back().larynx_world_m.z();
+  EXPECT_GT(lowering_m, 0.5e-3);
+  EXPECT_LT(lowering_m, 2e-3);
+}
+
 TEST(JawTasks, SwallowRaisesTheLarynxAndMovesItForward) {
   const std::vector<TaskSample> s = run("swallow");
   const TaskSample &rest = at(s, 0.5), &peak = at(s, 1.0);

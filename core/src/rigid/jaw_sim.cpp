@@ -55,7 +55,7 @@ struct JawSimulator::Backend {
 // ------------------------------------------------------------------------------------------------------
 // Constraint kinematics shared by both integrators: the rows of every plane and hinge constraint at a
 // state (Jacobian, position error, Ġu), the block-diagonal inverse mass, and the mass-weighted projection
-// of positions onto g(q) = 0 (a Gauss–Newton step, 3 iterations) and of velocities onto G u = 0.
+// of positions onto g(q) = 0 (Gauss–Newton steps) and of velocities onto G u = 0.
 struct ConstraintKinematics {
   JawSimulator& sim;
   std::vector<int> dyn;   // model body index of each dynamic body
@@ -179,8 +179,9 @@ struct ConstraintKinematics {
     return out;
   }
 
-  void project_positions(JawState& s) const {
-    for (int it = 0; it < 3; ++it) {
+  // `iterations` Gauss–Newton steps; one suffices when the drift per step is small (Bullet sub-steps).
+  void project_positions(JawState& s, int iterations) const {
+    for (int it = 0; it < iterations; ++it) {
       const Rows r = rows(s, where(s, 0.0));
       const Eigen::MatrixXd MJt = inverse_mass(s) * r.J.transpose();
       const Eigen::VectorXd d = -MJt * solve_schur(r.J * MJt, r.g);
@@ -375,7 +376,7 @@ struct BulletBackend : JawSimulator::Backend, ConstraintKinematics {
       b.angular_velocity_rad_per_s = eig(bodies[i]->getAngularVelocity());
     }
     if (sim.options_.projection) {
-      project_positions(s);
+      project_positions(s, 1);
       load(s);
     }
     const JawModel& m = sim.model_;
@@ -496,7 +497,7 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
 
     // Projection: positions onto g = 0 (unilateral rows where they penetrate), then velocities onto
     // G u = 0 (unilateral rows only against approach: an inelastic impact).
-    project_positions(next);
+    project_positions(next, 3);
     project_velocities(next);
     next.time_s = s.time_s;
     s = next;
@@ -638,11 +639,18 @@ void JawSimulator::force_elements(const JawState& s, std::vector<Eigen::Vector3d
     force_N[a.body] += f;
     torque_Nm[a.body] += (at - s.bodies[a.body].position_m).cross(f);
   };
+  // Body rotations once per evaluation (a matrix–vector product per point instead of a quaternion one).
+  std::vector<Eigen::Matrix3d> R(model_.bodies.size());
+  for (std::size_t i = 0; i < R.size(); ++i) R[i] = s.bodies[i].orientation.toRotationMatrix();
   auto world_point = [&](const Attachment& a) {
-    return model_.bodies[a.body].fixed ? Eigen::Vector3d(T_world_ground_[a.body] * a.point_body_m) : point_of(s, a);
+    return model_.bodies[a.body].fixed ? Eigen::Vector3d(T_world_ground_[a.body] * a.point_body_m)
+                                       : Eigen::Vector3d(s.bodies[a.body].position_m + R[a.body] * a.point_body_m);
   };
   auto world_velocity = [&](const Attachment& a) {
-    return model_.bodies[a.body].fixed ? Eigen::Vector3d::Zero() : velocity_of(s, a);
+    const BodyState& b = s.bodies[a.body];
+    return model_.bodies[a.body].fixed
+               ? Eigen::Vector3d::Zero().eval()
+               : Eigen::Vector3d(b.velocity_m_per_s + b.angular_velocity_rad_per_s.cross(R[a.body] * a.point_body_m));
   };
   degenerate_ = 0;
   for (std::size_t i = 0; i < model_.muscles.size(); ++i) {
