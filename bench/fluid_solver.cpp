@@ -101,6 +101,8 @@ int main(int argc, char** argv) {
       {"default: Jacobi 10 / Jacobi 40", {LS::kJacobi, 10, 1e-6}, {LS::kJacobi, 40, 1e-6}},
       {"Jacobi 10 / red-black GS 40", {LS::kJacobi, 10, 1e-6}, {LS::kRedBlackGS, 40, 1e-6}},
       {"Jacobi 10 / Jacobi 80", {LS::kJacobi, 10, 1e-6}, {LS::kJacobi, 80, 1e-6}},
+      {"Jacobi 5 / red-black SOR 1.8, 20", {LS::kJacobi, 5, 1e-6}, {LS::kRedBlackGS, 20, 1e-6, 1.8}},
+      {"Jacobi 10 / red-black SOR 1.8, 40", {LS::kJacobi, 10, 1e-6}, {LS::kRedBlackGS, 40, 1e-6, 1.8}},
       {"Jacobi 10 / PCG 1e-4", {LS::kJacobi, 10, 1e-6}, {LS::kPCG, 1000, 1e-4}},
       {"default + MacCormack", {LS::kJacobi, 10, 1e-6}, {LS::kJacobi, 40, 1e-6}, Advection::kMacCormack},
   };

@@ -62,6 +62,14 @@ TEST(Projection, ResidualFallsWithIterationCount) {
   }
   EXPECT_LT(last_jacobi, 0.25);
   EXPECT_LT(last_gs, 0.7 * last_jacobi);
+  // Over-relaxed red-black sweeps (SOR, ω = 1.8): 20 of them beat 80 Jacobi sweeps.
+  StableFluidsModel m = closed_box(16, 1e-3);
+  m.pressure = {LinearSolver::kRedBlackGS, 20, 1e-6, 1.8};
+  StableFluids f(m, testing::all_fluid(m.grid));
+  f.set_velocity(rough);
+  const double sor = f.project(0.01).pressure_residual;
+  std::printf("20 sweeps red-black SOR 1.8: residual %.4f\n", sor);
+  EXPECT_LT(sor, 0.85 * last_jacobi);
 }
 
 // A uniform body force (gravity) in a closed box is a pure gradient: the projection absorbs all of it.
@@ -109,9 +117,10 @@ TEST(Projection, ClosedCavityKeepsVolume) {
 
 // Δt at 10× the CFL limit: semi-Lagrangian advection is bounded, the kinetic energy never grows.
 TEST(Projection, TenTimesCflStaysBoundedAndDissipative) {
-  for (Advection adv : {Advection::kSemiLagrangian, Advection::kMacCormack}) {
+  for (int variant = 0; variant < 3; ++variant) {
     StableFluidsModel m = closed_box(16, 1e-3);
-    m.advection = adv;
+    m.advection = variant == 1 ? Advection::kMacCormack : Advection::kSemiLagrangian;
+    m.intermediate_projection = variant == 2;  // Stam 2003
     m.pressure = {LinearSolver::kPCG, 500, 1e-10};
     StableFluids f(m, testing::ellipsoid(m.grid, {0.008, 0.008, 0.008}, {0.0075, 0.0075, 0.0075}));
     f.set_velocity([](const Eigen::Vector3d& x) -> Eigen::Vector3d { return Eigen::Vector3d(-(x.y() - 0.008), x.x() - 0.008, 0) * 50.0; });

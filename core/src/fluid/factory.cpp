@@ -21,6 +21,7 @@ SolverSettings read_solver(const Params& p, const std::string& prefix, const Sol
   s.solver = name == "jacobi" ? LinearSolver::kJacobi : name == "red_black_gs" ? LinearSolver::kRedBlackGS : LinearSolver::kPCG;
   s.iterations = p.integer(prefix + "_iterations", fallback.iterations, Range::closed(1, 100000));
   s.tolerance = p.number(prefix + "_tolerance", fallback.tolerance, Range::half_open(1e-16, 1.0));
+  s.relaxation = p.number(prefix + "_relaxation", fallback.relaxation, {0.0, 2.0, true, true});
   return s;
 }
 

@@ -44,6 +44,8 @@ void validate(const StableFluidsModel& m) {
   require(m.diffusion.iterations >= 1, "diffusion_iterations", "must be >= 1");
   require(m.pressure.iterations >= 1, "pressure_iterations", "must be >= 1");
   require(m.diffusion.tolerance > 0 && m.pressure.tolerance > 0, "pressure_tolerance", "must be positive");
+  require(m.diffusion.relaxation > 0 && m.diffusion.relaxation < 2, "diffusion_relaxation", "must be in (0, 2)");
+  require(m.pressure.relaxation > 0 && m.pressure.relaxation < 2, "pressure_relaxation", "must be in (0, 2)");
   require(m.threads >= 1 && m.threads <= 256, "threads", "must be in [1, 256]");
   require(m.inflow_radius_m >= 0 && m.outflow_radius_m >= 0 && m.outflow_offset_m >= 0, "inflow_radius_m",
           "port sizes must be >= 0");
@@ -571,11 +573,12 @@ void StableFluids::diffuse(double dt_s) {
       }
     } else {
       const auto& colours = w.face_colour[a];
+      const double omega = model_.diffusion.relaxation;
       for (int it = 0; it < iters; ++it)
         for (int colour = 0; colour < 2; ++colour)
           w.for_layers([&](int k) {
             for (int p = lay[k]; p < lay[k + 1]; ++p)
-              if (colours[p] == colour) x[act[p]] = relax(x, p);
+              if (colours[p] == colour) x[act[p]] = (1.0 - omega) * x[act[p]] + omega * relax(x, p);
           });
     }
     std::swap(state_.velocity_m_s[a], x);
@@ -738,11 +741,15 @@ FluidStepReport StableFluids::project(double dt_s) {
         std::swap(dq, y);
       }
     } else {
+      const double omega = model_.pressure.relaxation;
       for (int it = 0; it < iters; ++it)
         for (int colour = 0; colour < 2; ++colour)
           w.for_layers([&](int k) {
             for (int f = w.fluid_layer[k]; f < w.fluid_layer[k + 1]; ++f)
-              if (w.fluid_colour[f] == colour) dq[w.fluid[f]] = update(dq, f);
+              if (w.fluid_colour[f] == colour) {
+                const int n = w.fluid[f];
+                dq[n] = (1.0 - omega) * dq[n] + omega * update(dq, f);
+              }
           });
     }
     rep.pressure_iterations = iters;

@@ -40,7 +40,7 @@ namespace tessera::fluid {
 // Linear solver of the diffusion and the pressure systems: the speed/accuracy knob.
 enum class LinearSolver {
   kJacobi,      // fixed number of (damped, ω = 6/7 for pressure) Jacobi sweeps; cheap, deterministic
-  kRedBlackGS,  // fixed number of red-black Gauss–Seidel sweeps (two half-sweeps with a join)
+  kRedBlackGS,  // fixed number of red-black Gauss–Seidel/SOR sweeps (two half-sweeps with a join)
   kPCG,         // Eigen conjugate gradient to a relative tolerance (IC(0) for pressure, Jacobi for diffusion)
 };
 
@@ -48,6 +48,7 @@ struct SolverSettings {
   LinearSolver solver = LinearSolver::kJacobi;
   int iterations = 20;       // sweeps (Jacobi/GS) or the iteration cap (PCG)
   double tolerance = 1e-6;   // PCG relative residual
+  double relaxation = 1.0;   // red-black sweeps: SOR factor ω ∈ (0, 2), 1 = Gauss–Seidel
 };
 
 enum class Advection { kSemiLagrangian, kMacCormack };
