@@ -184,6 +184,23 @@ TEST(JawConstraints, ReferenceConservesEnergyWithSpringsOnly) {
   EXPECT_LT(worst, 1e-4 * e0);
 }
 
+TEST(JawConstraints, BitePlaneParallelToTheTmjPlanesStaysSolvable) {
+  // Degenerate geometry (spec §12): the bite plane turned parallel to the condylar planes, closers
+  // driving the incisors onto it; every solver keeps a finite state and the bite unpenetrated.
+  JawModel m = model();
+  for (PlaneConstraint& p : m.planes)
+    if (p.name == "bite") p.normal_skull = -m.planes[0].normal_skull;
+  for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kReferenceRK4}) {
+    SimOptions o;
+    o.solver = s;
+    JawSimulator sim(m, o);
+    sim.excitations().set("closers", 0.2);
+    for (int i = 0; i < 300; ++i) ASSERT_NO_THROW(sim.step(1e-3)) << solver_name(s);
+    EXPECT_GT(sim.bite_distance_m(), -0.05e-3) << solver_name(s);
+    EXPECT_LT(sim.constraint_violation_m(), 1e-4) << solver_name(s);
+  }
+}
+
 TEST(JawTasks, BadTaskFilesNameTheKey) {
   const std::string path = ::testing::TempDir() + "bad_task.yaml";
   std::ofstream(path) << "task: x\nduration_s: 1\ndt_s: 0.001\nexcitation:\n  closers: [0, 0.5, 0.1]\n";
