@@ -20,11 +20,12 @@ fs::path write_fixture(const std::string& name, const std::string& text) {
   const fs::path dir = fs::path(::testing::TempDir()) / "tessera_mesh_io";
   fs::create_directories(dir);
   const fs::path p = dir / name;
+  fs::remove(p);  // a fresh file: rewriting one in place makes ext4 flush it on close (slow)
   std::ofstream(p, std::ios::binary) << text;
   return p;
 }
 
-// Replaces 1-based line `line` of `text` (or deletes it when `with` is empty and erase is set).
+// Replaces 1-based line `line` of `text` by `with` (which may hold several lines).
 std::string edit_line(const std::string& text, int line, const std::string& with) {
   std::istringstream in(text);
   std::string out, l;

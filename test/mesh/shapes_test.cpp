@@ -3,7 +3,6 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <set>
 
 #include "tessera/common/error.hpp"
 #include "tessera/mesh/generate.hpp"

@@ -22,7 +22,7 @@ void skip_section(TextReader& in, const std::string& end) {
 
 void expect_end(TextReader& in, const std::string& end, const std::string& after) {
   const Lines l = in.line(end);
-  if (!is(l, end.c_str())) in.fail(l[0].line, "expected " + end + " after " + after + ", got '" + text(l[0]) + "'");
+  if (!is(l, end.c_str())) in.fail(l[0].line, "expected " + end + " after " + after + ", got " + printable(l[0].text));
 }
 
 void expect_tokens(const TextReader& in, const Lines& l, std::size_t n, const std::string& what) {
@@ -36,14 +36,14 @@ class MshReader {
 
   RawMesh read() {
     const Lines first = in_.line("$MeshFormat");
-    if (!is(first, "$MeshFormat")) in_.fail(first[0].line, "expected $MeshFormat, got '" + text(first[0]) + "'");
+    if (!is(first, "$MeshFormat")) in_.fail(first[0].line, "expected $MeshFormat, got " + printable(first[0].text));
     const Lines format = in_.line("format version, file type and data size");
     expect_tokens(in_, format, 3, "$MeshFormat (version file-type data-size)");
     version_ = text(format[0]);
     if (version_ != "2.2" && version_ != "4.1")
-      in_.fail(format[0].line, "unsupported .msh format version '" + version_ + "' (expected 2.2 or 4.1)");
+      in_.fail(format[0].line, "unsupported .msh format version " + printable(version_) + " (expected 2.2 or 4.1)");
     if (format[1].text != "0")
-      in_.fail(format[1].line, "binary .msh files are not supported (file-type " + text(format[1]) +
+      in_.fail(format[1].line, "binary .msh files are not supported (file-type " + printable(format[1].text) +
                                    "); save the mesh as ASCII");
     expect_end(in_, "$EndMeshFormat", "the format line");
     bool have_nodes = false, have_elements = false;
@@ -51,7 +51,7 @@ class MshReader {
       const Lines header = in_.line("a section");
       const std::string name = text(header[0]);
       if (name.size() < 2 || name[0] != '$' || name.rfind("$End", 0) == 0)
-        in_.fail(header[0].line, "expected a section header such as $Nodes, got '" + name + "'");
+        in_.fail(header[0].line, "expected a section header such as $Nodes, got " + printable(name));
       if (name == "$Nodes") {
         version_ == "2.2" ? nodes_v2() : nodes_v4();
         have_nodes = true;

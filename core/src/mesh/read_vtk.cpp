@@ -31,21 +31,21 @@ class VtkReader {
     const Token header = in_.raw_line("the '# vtk DataFile Version x.y' header");
     const std::string h = trim(header.text);
     const std::string prefix = "# VTK DATAFILE VERSION";
-    if (upper(h).rfind(prefix, 0) != 0) in_.fail(header.line, "expected '# vtk DataFile Version x.y', got '" + h + "'");
+    if (upper(h).rfind(prefix, 0) != 0) in_.fail(header.line, "expected '# vtk DataFile Version x.y', got " + printable(h));
     const std::string v = trim(std::string_view(h).substr(prefix.size()));
     if (v.empty() || !std::isdigit(static_cast<unsigned char>(v[0])) || v[0] < '1' || v[0] > '5')
-      in_.fail(header.line, "unsupported VTK file version '" + v + "' (expected 1.0 to 5.1)");
+      in_.fail(header.line, "unsupported VTK file version " + printable(v) + " (expected 1.0 to 5.1)");
     version5_ = v[0] == '5';
     in_.raw_line("the title line");
     const Token format = in_.raw_line("ASCII or BINARY");
     const std::string f = upper(trim(format.text));
     if (f == "BINARY") in_.fail(format.line, "binary VTK files are not supported; save the mesh as ASCII");
-    if (f != "ASCII") in_.fail(format.line, "expected ASCII, got '" + trim(format.text) + "'");
+    if (f != "ASCII") in_.fail(format.line, "expected ASCII, got " + printable(trim(format.text)));
     const std::vector<Token> dataset = in_.line("DATASET UNSTRUCTURED_GRID");
     if (upper(dataset[0].text) != "DATASET" || dataset.size() != 2)
       in_.fail(dataset[0].line, "expected 'DATASET UNSTRUCTURED_GRID'");
     if (upper(dataset[1].text) != "UNSTRUCTURED_GRID")
-      in_.fail(dataset[0].line, "only UNSTRUCTURED_GRID datasets are supported, got '" + std::string(dataset[1].text) + "'");
+      in_.fail(dataset[0].line, "only UNSTRUCTURED_GRID datasets are supported, got " + printable(dataset[1].text));
 
     while (!in_.at_end()) {
       const Token t = in_.token("a section keyword");
@@ -80,7 +80,7 @@ class VtkReader {
         while (!trim(in_.raw_line("the blank line that ends METADATA").text).empty()) {
         }
       } else {
-        in_.fail(t.line, "unexpected keyword '" + std::string(t.text) + "'");
+        in_.fail(t.line, "unexpected keyword " + printable(t.text));
       }
     }
     return tets();

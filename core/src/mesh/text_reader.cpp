@@ -13,15 +13,15 @@ namespace {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
-std::string quoted(std::string_view s) {
+}  // namespace
+
+std::string printable(std::string_view s) {
   constexpr std::size_t kMax = 40;
   std::string out = "'" + std::string(s.substr(0, kMax)) + (s.size() > kMax ? "...'" : "'");
   for (char& c : out)
     if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
   return out;
 }
-
-}  // namespace
 
 TextReader::TextReader(const std::filesystem::path& path) : name_(path.string()) {
   std::ifstream in(path, std::ios::binary);
@@ -107,8 +107,8 @@ double TextReader::real(const Token& t, const std::string& what) const {
   double v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || end != s.data() + s.size())
-    fail(t.line, "expected a number for " + what + ", got " + quoted(t.text));
-  if (!std::isfinite(v)) fail(t.line, what + " is not finite (" + quoted(t.text) + ")");
+    fail(t.line, "expected a number for " + what + ", got " + printable(t.text));
+  if (!std::isfinite(v)) fail(t.line, what + " is not finite (" + printable(t.text) + ")");
   return v;
 }
 
@@ -118,15 +118,15 @@ long TextReader::integer(const Token& t, const std::string& what) const {
   long v = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || end != s.data() + s.size())
-    fail(t.line, "expected an integer for " + what + ", got " + quoted(t.text));
+    fail(t.line, "expected an integer for " + what + ", got " + printable(t.text));
   return v;
 }
 
 long TextReader::count(const Token& t, const std::string& what) const {
   const long v = integer(t, what);
-  if (v < 0) fail(t.line, what + " must be >= 0, got " + quoted(t.text));
+  if (v < 0) fail(t.line, what + " must be >= 0, got " + printable(t.text));
   // Every counted item takes at least two characters, so a count beyond the file size is corrupt.
-  if (static_cast<std::size_t>(v) > text_.size()) fail(t.line, what + " " + quoted(t.text) + " exceeds what the file can hold");
+  if (static_cast<std::size_t>(v) > text_.size()) fail(t.line, what + " " + printable(t.text) + " exceeds what the file can hold");
   return v;
 }
 

@@ -14,6 +14,9 @@ struct Token {
   int line = 0;
 };
 
+// `s` in single quotes, cut to 40 characters, non-printable bytes shown as '?': safe in a message.
+std::string printable(std::string_view s);
+
 class TextReader {
  public:
   explicit TextReader(const std::filesystem::path& path);
