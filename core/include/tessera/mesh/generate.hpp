@@ -95,7 +95,9 @@ class UterusProfile {
 // base_center_m, rising height_m along `axis` (unit, from the wall into the cavity). Built from a
 // cells × cells × cells/2 grid (mirrored Kuhn split, 6 tets per cell) mapped by
 // x = s · diag(r, r, h) normalize(tan(π/4 q)), s the grid's L∞ distance from the base centre.
-// Defaults: 7 mm wide, 6 mm tall, 192 tets (the paper's pathology mesh has 206).
+// Defaults: 7 mm wide, 6 mm tall, 192 tets (the paper's pathology mesh has 206). Placed at a
+// UterusProfile::inner_wall() point with axis = its normal, the base touches the wall at its centre
+// and its rim sits inside the wall by r²/(2ρ) at most (ρ the wall's radius of curvature), so no gap.
 struct PolypSpec {
   double base_radius_m = 0.0035;
   double height_m = 0.006;
