@@ -85,7 +85,8 @@ TEST(Voxelize, BadSurfaceThrowsWithElement) {
   }
 }
 
-// Uniform cavity pressure on a closed sphere: zero net force, and the +x half carries P π R².
+// Cavity pressure on a closed sphere: the +x half carries P π R², and the net force is the weight
+// of the enclosed fluid, ρ g V (hydrostatic pressure, ∮ p n dA = ∫ ∇p dV).
 TEST(WallForces, UniformPressureOnSphere) {
   const Eigen::Vector3d c(0.01, 0.01, 0.01);
   const double r = 0.008, P = 6000.0;
@@ -97,7 +98,10 @@ TEST(WallForces, UniformPressureOnSphere) {
   StableFluids f(m, voxelize_surface(m.grid, s));
   f.set_wall(s);
   const Eigen::Matrix3Xd F = f.wall_forces_N(s);
-  EXPECT_LT(F.rowwise().sum().norm(), 1e-12);
+  const Eigen::Vector3d net = F.rowwise().sum();
+  const double weight = m.density_kg_m3 * 9.81 * mesh::enclosed_volume_m3(s);
+  EXPECT_NEAR(net.z() / -weight, 1.0, 0.05);
+  EXPECT_LT(std::hypot(net.x(), net.y()), 0.01 * weight);
   double fx = 0.0;
   for (int v = 0; v < F.cols(); ++v)
     if (s.positions_m(0, v) > c.x() + 1e-9) fx += F(0, v);

@@ -76,6 +76,7 @@ TEST(Projection, ResidualFallsWithIterationCount) {
 TEST(Projection, HydrostaticBalanceLeavesNoFlow) {
   StableFluidsModel m = accurate(closed_box(12, 1e-3));
   m.pressure.tolerance = 1e-14;
+  m.gravity_m_s2.setZero();  // gravity enters here as one step's body force only
   StableFluids f(m, testing::all_fluid(m.grid));
   const double dt = 0.03, g = 9.81;
   f.set_velocity([&](const Eigen::Vector3d&) { return Eigen::Vector3d(0, 0, -g * dt); });

@@ -69,6 +69,8 @@ struct StableFluids::Work {
   std::vector<int> fluid, fluid_layer;            // fluid cells, sorted, and per-layer offsets
   std::vector<double> inv_neighbours;             // 1 / fluid 6-neighbour count (0 if none)
   std::vector<std::uint8_t> fluid_colour;
+  std::vector<double> hydrostatic_Pa;             // ρ g·(x − x̄) per fluid cell
+  Eigen::Vector3d centroid_m = Eigen::Vector3d::Zero();  // x̄: centroid of the fluid cells
   std::vector<int> ordinal;                       // padded cell -> position in `fluid`, −1 if solid
   std::vector<int> neighbours;                    // fluid 6-neighbour count per fluid cell
   std::vector<int> region;                        // connected fluid region of each fluid cell
@@ -334,6 +336,20 @@ void rebuild_topology(const StableFluidsModel& m, const StableFluidsState& s, St
     if (w.neighbours[f] > 0) w.inv_neighbours[f] = 1.0 / w.neighbours[f];
     const Eigen::Vector3i c = g.cell_of_index(w.fluid[f]);
     w.fluid_colour[f] = static_cast<std::uint8_t>((c.x() + c.y() + c.z()) & 1);
+  }
+  // Hydrostatic pressure about the fluid centroid.
+  {
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    std::vector<Eigen::Vector3d> x(nf);
+    for (int f = 0; f < nf; ++f) {
+      const Eigen::Vector3i c = g.cell_of_index(w.fluid[f]);
+      x[f] = g.cell_centre_m(c.x(), c.y(), c.z());
+      centroid += x[f];
+    }
+    if (nf > 0) centroid /= nf;
+    w.centroid_m = centroid;
+    w.hydrostatic_Pa.resize(nf);
+    for (int f = 0; f < nf; ++f) w.hydrostatic_Pa[f] = m.density_kg_m3 * m.gravity_m_s2.dot(x[f] - centroid);
   }
   // Cell scratch is zero outside the fluid (the pressure sweeps rely on it).
   std::fill(w.r.begin(), w.r.end(), 0.0);
@@ -780,7 +796,10 @@ FluidStepReport StableFluids::project(double dt_s) {
   for (int n : w.fluid) qmean += q[n];
   qmean /= nf;
   const double scale = model_.density_kg_m3 / dt_s;
-  for (int n : w.fluid) state_.pressure_Pa[n] = state_.hydraulics.cavity_pressure_Pa + scale * (q[n] - qmean);
+  for (int f = 0; f < nf; ++f) {
+    const int n = w.fluid[f];
+    state_.pressure_Pa[n] = state_.hydraulics.cavity_pressure_Pa + scale * (q[n] - qmean) + w.hydrostatic_Pa[f];
+  }
   return rep;
 }
 
@@ -983,7 +1002,8 @@ void StableFluids::reset() {
   std::fill(state_.source_1_s.begin(), state_.source_1_s.end(), 0.0);
   state_.hydraulics = HydraulicsState{};
   state_.hydraulics.cavity_pressure_Pa = model_.initial_cavity_pressure_Pa;
-  for (int n : work_->fluid) state_.pressure_Pa[n] = model_.initial_cavity_pressure_Pa;
+  for (size_t f = 0; f < work_->fluid.size(); ++f)
+    state_.pressure_Pa[work_->fluid[f]] = model_.initial_cavity_pressure_Pa + work_->hydrostatic_Pa[f];
   state_.particle_positions_m = state_.particle_seeds_m;
   state_.particle_velocities_m_s = Eigen::Matrix3Xd::Zero(3, state_.particle_seeds_m.cols());
   state_.time_s = 0.0;
@@ -1124,12 +1144,18 @@ Eigen::Matrix3Xd StableFluids::wall_forces_N(const Eigen::Matrix3Xd& positions_m
     const Eigen::Vector3d nA = 0.5 * (b - a).cross(c - a);
     const double area = nA.norm();
     if (!(area > 0.0)) continue;
-    // Local dynamic pressure of the fluid cell half a cell inside the wall.
-    const Eigen::Vector3d X = g.to_grid((a + b + c) / 3.0 - 0.5 * g.spacing_m * nA / area);
+    // Hydrostatic pressure at the triangle's centroid, plus the dynamic pressure of the fluid cell
+    // half a cell inside the wall.
+    const Eigen::Vector3d centre = (a + b + c) / 3.0;
+    double p = p_cav;
+    if (!work_->fluid.empty()) p += model_.density_kg_m3 * model_.gravity_m_s2.dot(centre - work_->centroid_m);
+    const Eigen::Vector3d X = g.to_grid(centre - 0.5 * g.spacing_m * nA / area);
     const int i = static_cast<int>(std::floor(X.x())), j = static_cast<int>(std::floor(X.y())),
               k = static_cast<int>(std::floor(X.z()));
-    double p = p_cav;
-    if (g.contains_cell(i, j, k) && state_.cell[g.index(i, j, k)] == kFluid) p = state_.pressure_Pa[g.index(i, j, k)];
+    if (g.contains_cell(i, j, k) && state_.cell[g.index(i, j, k)] == kFluid) {
+      const int n = g.index(i, j, k);
+      p += state_.pressure_Pa[n] - p_cav - work_->hydrostatic_Pa[work_->ordinal[n]];
+    }
     const Eigen::Vector3d F = p * nA / 3.0;
     for (int q = 0; q < 3; ++q) f.col(triangles(q, t)) += F;
   }

@@ -89,8 +89,8 @@ class DistensionFluid {
   virtual SliceImage slice(SliceField field, int axis, int cell_index) const = 0;
   // Nodal forces [N] (3×V) of the fluid pressure on a closed wall surface with outward normals
   // (counter-clockwise seen from outside the cavity): each triangle carries
-  // F = (P_cav + δp) A n̂, split equally over its three nodes, δp the local dynamic pressure of the
-  // grid next to the triangle.
+  // F = (P_cav + δp) A n̂, split equally over its three nodes, δp the local dynamic and hydrostatic
+  // pressure of the fluid cell next to the triangle (0 where there is none).
   virtual Eigen::Matrix3Xd wall_forces_N(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const = 0;
   Eigen::Matrix3Xd wall_forces_N(const mesh::TriMesh& surface) const { return wall_forces_N(surface.positions_m, surface.triangles); }
 };

@@ -85,7 +85,10 @@ struct StableFluidsModel {
   double blood_diffusivity_m2_s = 1.0e-9;  // κ
   double particle_relaxation_s = 0.02;     // τ_p
   double particle_density_kg_m3 = 1050.0;  // ρ_p (tissue)
-  Eigen::Vector3d gravity_m_s2{0.0, 0.0, -9.81};  // buoyancy of the particles
+  // Gravity: buoyancy of the particles and the hydrostatic pressure ρ g·(x − x̄) about the cavity's
+  // centroid x̄ (in pressure_Pa and the wall forces). The fluid step does not add it as a force: a
+  // uniform body force is a pure gradient that the projection absorbs exactly.
+  Eigen::Vector3d gravity_m_s2{0.0, 0.0, -9.81};
   double cfl_warning = 10.0;               // warn when u_max Δt/h exceeds this
   int min_fluid_cells = 8;                 // warn when the cavity has collapsed below this
   double initial_cavity_pressure_Pa = 0.0; // P_cav after reset()
@@ -104,9 +107,9 @@ struct StableFluidsState {
   std::array<std::vector<double>, 3> wall_velocity_m_s;  // per cell, used in solid cells
   std::array<std::vector<double>, 3> velocity_m_s;  // MAC face velocities, level n
   std::vector<double> q_m2_s;                       // Δt p/ρ of the last projection
-  std::vector<double> pressure_Pa;                  // P_cav + ρ (q − mean q)/Δt, fluid cells
+  std::vector<double> pressure_Pa;                  // P_cav + ρ (q − q̄)/Δt + ρ g·(x − x̄), fluid cells
   std::vector<double> blood;                        // concentration, fluid cells
-  std::vector<double> source_1_s;                   // s of the last step
+  std::vector<double> source_1_s;                   // s of the last step incl. the distension share
   Eigen::Matrix3Xd particle_positions_m, particle_velocities_m_s, particle_seeds_m;
   std::vector<BleedingSource> bleeding;
   HydraulicsInput commands;
