@@ -1,6 +1,7 @@
 // bench_jaw_solver — speed and accuracy of the jaw/larynx simulator (spec jaw-larynx-rigid-muscle §12):
 //  1. ms per step and real-time factor at dt = 1 ms and 0.1 ms for Bullet's sequential-impulse (PGS),
-//     MLCP-Dantzig and MLCP-Lemke solvers, and the incisor-trajectory error of each against the RK4
+//     MLCP-Dantzig and MLCP-Lemke solvers (real-time factor from process CPU time, since the build
+//     machine is shared), and the incisor-trajectory error of each against the RK4
 //     reference at 0.1 ms, on the wide-gape task (data/jaw/tasks/wide_gape.yaml);
 //  2. step-size convergence: incisor error vs the reference for one Bullet step per dt (no sub-steps);
 //  3. stability: the largest stable single step per solver with all muscles at full activation, for
@@ -8,6 +9,7 @@
 // Prints figures; asserts nothing. Usage: bench_jaw_solver [task.yaml]
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -23,18 +25,21 @@ namespace {
 struct Run {
   std::vector<TaskSample> samples;
   double wall_s = 0.0;
+  double cpu_s = 0.0;  // process CPU time: the cost on a machine shared with other jobs
   bool ok = true;
 };
 
 Run run(const JawModel& model, JawTask task) {
   Run r;
   const auto t0 = std::chrono::steady_clock::now();
+  const std::clock_t c0 = std::clock();
   try {
     r.samples = run_jaw_task(model, task);
   } catch (const tessera::Error&) {
     r.ok = false;
   }
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.cpu_s = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   return r;
 }
 
@@ -68,11 +73,12 @@ int main(int argc, char** argv) {
     ref_task.options.solver = Solver::kReferenceRK4;
     ref_task.options.max_substep_s = 1e-4;
     const Run ref = run(model, ref_task);
-    std::printf("reference RK4 h = 0.1 ms: %.2f s wall, final gap %.3f mm\n\n", ref.wall_s, ref.samples.back().gap_m * 1e3);
+    std::printf("reference RK4 h = 0.1 ms: %.2f s wall (%.2f s CPU), final gap %.3f mm\n\n", ref.wall_s, ref.cpu_s,
+                ref.samples.back().gap_m * 1e3);
 
     std::printf("1. Solver settings (Bullet sub-step <= 0.5 ms)\n");
-    std::printf("%-8s %8s %10s %10s %12s %14s %12s\n", "solver", "dt_ms", "ms/step", "x realtime", "gap_mm", "incisor_err_mm",
-                "max_viol_m");
+    std::printf("%-8s %8s %10s %10s %10s %12s %14s %12s\n", "solver", "dt_ms", "ms/step", "cpu_ms/st", "x realtime",
+                "gap_mm", "incisor_err_mm", "max_viol_m");
     for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke})
       for (double dt : {1e-3, 1e-4}) {
         JawTask t = base;
@@ -80,16 +86,17 @@ int main(int argc, char** argv) {
         t.options.solver = s;
         const Run r = run(model, t);
         const double steps = base.duration_s / dt;
-        std::printf("%-8s %8.2f %10.4f %10.1f %12.3f %14.4f %12.2e\n", solver_name(s), dt * 1e3, r.wall_s / steps * 1e3,
-                    base.duration_s / r.wall_s, r.ok ? r.samples.back().gap_m * 1e3 : NAN, incisor_error(r, ref) * 1e3,
-                    max_violation(r));
+        std::printf("%-8s %8.2f %10.4f %10.4f %10.1f %12.3f %14.4f %12.2e\n", solver_name(s), dt * 1e3,
+                    r.wall_s / steps * 1e3, r.cpu_s / steps * 1e3, base.duration_s / r.cpu_s,
+                    r.ok ? r.samples.back().gap_m * 1e3 : NAN, incisor_error(r, ref) * 1e3, max_violation(r));
       }
     {
       JawTask t = base;
       t.options.projection = false;
       const Run r = run(model, t);
-      std::printf("%-8s %8.2f %10.4f %10.1f %12.3f %14.4f %12.2e   (Baumgarte only, no projection)\n", "dantzig", 1.0,
-                  r.wall_s / (base.duration_s / 1e-3) * 1e3, base.duration_s / r.wall_s,
+      std::printf("%-8s %8.2f %10.4f %10.4f %10.1f %12.3f %14.4f %12.2e   (Baumgarte only, no projection)\n", "dantzig",
+                  1.0, r.wall_s / (base.duration_s / 1e-3) * 1e3, r.cpu_s / (base.duration_s / 1e-3) * 1e3,
+                  base.duration_s / r.cpu_s,
                   r.ok ? r.samples.back().gap_m * 1e3 : NAN, incisor_error(r, ref) * 1e3, max_violation(r));
     }
 
