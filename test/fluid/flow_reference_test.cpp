@@ -85,3 +85,49 @@ TEST(LidDrivenCavity, Re100CentreLinesMatchGhiaWithinFivePercent) {
 
 }  // namespace
 }  // namespace tessera::fluid
+
+namespace tessera::fluid {
+namespace {
+
+// Taylor–Green vortex u = (sin x cos y, −cos x sin y) in the free-slip box [0, π]², an exact
+// Navier–Stokes solution whose kinetic energy decays as exp(−4νt) (spec §8.2 item 5, |k|² = 2).
+// The split scheme's extra dissipation is first order in Δt: with MacCormack + RK2 on 32², the decay
+// is within 3 % at Δt = h/4 and the error halves from Δt = h/2 to h/4; first-order semi-Lagrangian
+// advection dissipates more (reported, and asserted to be larger).
+double taylor_green_energy_ratio(Advection advection, double dt_over_h) {
+  const int N = 32;
+  const double pi = 3.14159265358979323846, h = pi / N, nu = 0.05, T = 2.0, dt = dt_over_h * h;
+  StableFluidsModel m = accurate(planar(N, N, h));
+  m.density_kg_m3 = 1.0;
+  m.viscosity_Pa_s = nu;
+  m.wall = WallSlip::kFreeSlip;
+  m.slip_box_faces = {true, true, true};
+  m.advection = advection;
+  m.backtrace = advection == Advection::kMacCormack ? Backtrace::kRK2 : Backtrace::kEuler;
+  StableFluids f(m, testing::all_fluid(m.grid));
+  f.set_velocity([](const Eigen::Vector3d& x) -> Eigen::Vector3d {
+    return {std::sin(x.x()) * std::cos(x.y()), -std::cos(x.x()) * std::sin(x.y()), 0.0};
+  });
+  f.project(dt);  // discretely divergence-free start
+  double e0 = 0.0, e = 0.0;
+  for (int a = 0; a < 2; ++a)
+    for (double u : f.state().velocity_m_s[a]) e0 += u * u;
+  e0 *= 0.5 * h * h * h;  // the normalisation of kinetic_energy_J (ρ = 1)
+  const int steps = static_cast<int>(std::round(T / dt));
+  for (int s = 0; s < steps; ++s) e = f.step(dt).kinetic_energy_J;
+  return e / (e0 * std::exp(-4.0 * nu * T));
+}
+
+TEST(TaylorGreen, EnergyDecayConvergesToViscousRate) {
+  const double mac_half = taylor_green_energy_ratio(Advection::kMacCormack, 0.5);
+  const double mac_quarter = taylor_green_energy_ratio(Advection::kMacCormack, 0.25);
+  const double sl_quarter = taylor_green_energy_ratio(Advection::kSemiLagrangian, 0.25);
+  std::printf("Taylor-Green E(T)/E_exact(T): MacCormack dt=h/2 %.4f, dt=h/4 %.4f; semi-Lagrangian dt=h/4 %.4f\n",
+              mac_half, mac_quarter, sl_quarter);
+  EXPECT_NEAR(mac_quarter, 1.0, 0.03);
+  EXPECT_LT(std::abs(mac_quarter - 1.0), 0.6 * std::abs(mac_half - 1.0));
+  EXPECT_LT(sl_quarter, mac_quarter);
+}
+
+}  // namespace
+}  // namespace tessera::fluid
