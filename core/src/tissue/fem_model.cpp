@@ -171,7 +171,7 @@ FemModel FemModel::build(const mesh::TetMesh& mesh_in, const FemSpec& spec_in) {
   m.surface_triangles = surface.mesh.triangles;
   m.surface_nodes = surface.nodes;
 
-  // Fibres (§2.5): w_ij = (m_i + m_j) / Σ_muscle (m_k + m_l).
+  // Fibres (§2.5): w_ij from the nodal masses, see FibreWeighting.
   int nf = 0;
   for (const auto& mu_spec : spec.muscles) nf += static_cast<int>(mu_spec.edges.size());
   m.fibre_edges.resize(2, nf);
@@ -194,7 +194,18 @@ FemModel FemModel::build(const mesh::TetMesh& mesh_in, const FemSpec& spec_in) {
       total += m.fibre_weight(f);
       ++f;
     }
-    if (f > first) m.fibre_weight.segment(first, f - first) /= total;
+    if (f == first) continue;
+    if (spec.fibre_weighting == FibreWeighting::kNormalised) {
+      m.fibre_weight.segment(first, f - first) /= total;
+    } else {
+      std::vector<int> nodes;
+      for (const auto& e : ms.edges) nodes.insert(nodes.end(), {e.first, e.second});
+      std::sort(nodes.begin(), nodes.end());
+      nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+      double mean = 0.0;
+      for (int i : nodes) mean += m.mass_kg(i) / static_cast<double>(nodes.size());
+      m.fibre_weight.segment(first, f - first) /= 2.0 * mean;
+    }
   }
   return m;
 }

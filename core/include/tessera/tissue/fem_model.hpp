@@ -28,6 +28,11 @@ struct MuscleSpec {
   std::vector<std::pair<int, int>> edges;
 };
 
+// Fibre weights w_ij in α_ij = a_m w_ij (spec tongue §2.5; the paper does not give the rule):
+//   normalised  w_ij = (m_i + m_j) / Σ_muscle (m_k + m_l): the tensions of a muscle sum to a_m;
+//   mean_mass   w_ij = (m_i + m_j) / (2 m̄), m̄ the mean nodal mass of the muscle: each fibre ≈ a_m.
+enum class FibreWeighting { kNormalised, kMeanMass };
+
 struct FemSpec {
   Material material;
   int element_order = 1;  // 1 (4-node) or 2 (10-node)
@@ -39,6 +44,7 @@ struct FemSpec {
   // Single Dirichlet components (corner node, axis 0..2), e.g. a sliding clamp or a symmetry plane.
   std::vector<std::pair<int, int>> fixed_components;
   std::vector<MuscleSpec> muscles;
+  FibreWeighting fibre_weighting = FibreWeighting::kNormalised;
   // Load-time element checks (spec tongue §8.14): reject V ≤ min_volume_m3 and slivers whose
   // quality 6√2 V / l_rms³ (1 for a regular tet) is below min_quality.
   double min_volume_m3 = 1e-15;

@@ -1,0 +1,102 @@
+// Muscle fibres (tongue paper eq. 2, spec §2.5–2.7, §8.5–8.6) and the Table 1 tongue case.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cstdio>
+#include <random>
+
+#include "fixtures.hpp"
+#include "tessera/common/error.hpp"
+#include "tessera/tissue/tongue.hpp"
+
+namespace tessera::tissue {
+namespace {
+
+FemBody fibre_block(FibreWeighting weighting = FibreWeighting::kNormalised) {
+  const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.02, 0.01, 0.01), 2, 1, 1, mesh::HexSplit::kFive);
+  FemSpec s;
+  s.material = testing::material(MaterialLaw::kCorotational, 1e4, 0.45);
+  s.fibre_weighting = weighting;
+  MuscleSpec m{"x_fibres", {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7}, {7, 8}, {9, 10}, {10, 11}}};
+  s.muscles.push_back(m);
+  return testing::make_body(box, s);
+}
+
+TEST(Muscle, FibreJacobianMatchesFiniteDifferencesAndIsNegativeSemidefinite) {
+  FemBody body = fibre_block();
+  body.set_activation(0, 1.5);
+  EXPECT_NEAR(body.model().fibre_weight.sum(), 1.0, 1e-14);  // normalised weights: tensions sum to a_m
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::Matrix3Xd x = body.model().rest_positions_m;
+  for (int i = 0; i < x.size(); ++i) x(i) += 0.002 * u(rng);
+  const FemEvaluation ev = body.evaluate(x, true);
+  const Eigen::MatrixXd Kf = Eigen::MatrixXd(ev.fibre_stiffness);  // −F_m
+  const int n = static_cast<int>(x.size());
+  Eigen::MatrixXd fd(n, n);
+  for (int d = 0; d < n; ++d) {
+    Eigen::Matrix3Xd xp = x, xm = x;
+    xp(d) += 1e-7;
+    xm(d) -= 1e-7;
+    const Eigen::Matrix3Xd df = body.evaluate(xp, false).fibre_force_N - body.evaluate(xm, false).fibre_force_N;
+    fd.col(d) = -Eigen::Map<const Eigen::VectorXd>(df.data(), n) / 2e-7;
+  }
+  EXPECT_LT((Kf - fd).norm(), 1e-6 * Kf.norm());
+  EXPECT_LT((Kf - Kf.transpose()).norm(), 1e-14 * Kf.norm());
+  const Eigen::VectorXd eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Kf).eigenvalues();
+  EXPECT_GE(eig.minCoeff(), -1e-12 * Kf.norm());  // F_m negative semidefinite
+  // Fibre forces are internal: zero net force (linear momentum is conserved, spec §8.6).
+  EXPECT_LT(ev.fibre_force_N.rowwise().sum().norm(), 1e-15);
+  EXPECT_THROW(body.set_activation(0, -0.1), Error);
+  EXPECT_THROW(body.set_activation(1, 1.0), Error);
+}
+
+TEST(Muscle, FreeFloatingContractionKeepsZeroMomentum) {
+  FemBody body = fibre_block();
+  body.set_activation(0, 0.5);
+  for (int k = 0; k < 50; ++k) body.step(0.005);
+  const Eigen::Vector3d p = body.velocities_m_s() * body.model().mass_kg;
+  EXPECT_LT(p.norm(), 1e-15);
+  // The muscle shortened the block along x.
+  const Eigen::Matrix3Xd& x = body.positions_m();
+  EXPECT_LT(x.row(0).maxCoeff() - x.row(0).minCoeff(), 0.02 - 1e-4);
+  EXPECT_THROW(body.model().muscle_index("no_such_muscle"), Error);
+}
+
+// Table 1 of the tongue paper, task A (posterior genioglossus, 2 N for 1.2 s) on the 3600-tet
+// procedural tongue: WRP and LSD (h = 20 ms, once-linearised implicit Euler with the fibre Jacobian,
+// i.e. also the paper's 20 ms stability claim) against the Yeoh reference (Newton to 1e-6 per step),
+// errors at the 10 mid-sagittal nodes (paper eq. 4). Goal (paper): WRP mean ≤ 1 mm, max ≤ 1.3 mm.
+TEST(Muscle, TongueTaskAMatchesTheHyperelasticReference) {
+  const Tongue tongue = make_tongue(1);
+  ASSERT_EQ(tongue.mesh.num_tets(), 3600);
+  std::vector<Eigen::Matrix3Xd> end;
+  for (MaterialLaw law : {MaterialLaw::kCorotational, MaterialLaw::kLinear, MaterialLaw::kYeoh}) {
+    FemSpec s = tongue.spec;
+    s.material = tongue_material(law);
+    FemOptions o;
+    o.newton_iterations = law == MaterialLaw::kYeoh ? 10 : 1;
+    o.newton_tolerance = 1e-6;
+    FemBody body = testing::make_body(tongue.mesh, s, o);
+    body.set_activation(body.model().muscle_index(tongue.tasks[0].muscle), tongue.tasks[0].activation_N);
+    for (int k = 0; k < 60; ++k) body.step(0.02);
+    ASSERT_TRUE(body.positions_m().allFinite());
+    end.push_back(body.positions_m());
+  }
+  const double moved = (end[2] - tongue.mesh.positions_m).colwise().norm().maxCoeff();
+  double mean[2] = {0, 0}, max[2] = {0, 0};
+  for (int m = 0; m < 2; ++m)
+    for (int node : tongue.evaluation_nodes) {
+      const double e = (end[m].col(node) - end[2].col(node)).norm();
+      mean[m] += e / 10;
+      max[m] = std::max(max[m], e);
+    }
+  std::printf("tongue task A: max displacement %.3f mm; WRP mean %.4f max %.4f mm; LSD mean %.4f max %.4f mm\n",
+              1e3 * moved, 1e3 * mean[0], 1e3 * max[0], 1e3 * mean[1], 1e3 * max[1]);
+  EXPECT_GT(moved, 3e-4);
+  EXPECT_LE(mean[0], 1e-3);
+  EXPECT_LE(max[0], 1.3e-3);
+}
+
+}  // namespace
+}  // namespace tessera::tissue
