@@ -29,5 +29,8 @@ components:
   contact:
     type: node_penalty
     rate: haptic
-    stiffness_N_m: 200
-    damping_N_s_m: 0.2
+    # The contact force is explicit in the tissue step (computed from the last main step's positions),
+    # so it is stable only while sqrt(k/m_node) * dt_main < 2; with ~8e-5 kg surface nodes and
+    # dt = 2 ms that bounds k well below 80 N/m per node.
+    stiffness_N_m: 20
+    damping_N_s_m: 0.01

@@ -97,6 +97,11 @@ TEST(TesseraSim, PublishedWrenchMatchesCoreAndBadPosesAreRejected) {
   ros::Publisher bad = nh.advertise<geometry_msgs::PoseStamped>("tessera/probe/pose_cmd", 10);
   ros::ServiceClient step_client = nh.serviceClient<tessera::Step>("tessera_sim/step");
   ASSERT_TRUE(step_client.waitForExistence(ros::Duration(30.0)));
+  const ros::WallTime connect_deadline = ros::WallTime::now() + ros::WallDuration(30.0);
+  while ((ws.getNumPublishers() == 0 || ps.getNumPublishers() == 0) && ros::WallTime::now() < connect_deadline)
+    ros::WallDuration(0.01).sleep();
+  ASSERT_GT(ws.getNumPublishers(), 0u);
+  ASSERT_GT(ps.getNumPublishers(), 0u);
 
   // Step one main step at a time until the bag's pose has reached the simulation: the step at which
   // it first shows is the step before which the command arrived.

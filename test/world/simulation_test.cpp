@@ -174,3 +174,24 @@ TEST(ToolCommand, ValidatesFrameFinitenessAndQuaternionNorm) {
 
 }  // namespace
 }  // namespace tessera::world
+
+namespace tessera::world {
+namespace {
+
+// The shipped default scene: a probe held 2 mm deep settles to a steady upward force (the explicit
+// contact coupling is stable at the scene's stiffness and rates).
+TEST(DefaultScene, HeldProbeForceSettles) {
+  Simulation sim(scene::load_scene_file(std::filesystem::path(TESSERA_DATA_DIR) / "scenes/tissue_probe.yaml"),
+                 builtin_registry());
+  sim.command_tool_pose(at(0.02, 0.02, 0.023));
+  sim.step(400);  // 0.8 s
+  const ToolWrench a = sim.tool_wrench();
+  sim.step(100);
+  const ToolWrench b = sim.tool_wrench();
+  ASSERT_GT(a.num_contacts, 0);
+  EXPECT_GT(a.force_N.z(), 0.05);
+  EXPECT_NEAR(b.force_N.z(), a.force_N.z(), 0.01 * a.force_N.z());
+}
+
+}  // namespace
+}  // namespace tessera::world
