@@ -7,7 +7,7 @@
 // both valves open, saline, Δt = 30 ms (33 Hz fluid rate). Then the 1- vs 2-thread speed-up of the
 // default setting. Figures are printed, never asserted.
 //
-//   bench_fluid_solver [steps=20] [grids=all|small]
+//   bench_fluid_solver [steps=20] [grids=all|small] [section=front|dye|threads]
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -95,6 +95,7 @@ double rel_l2(const StableFluidsState& a, const StableFluidsState& ref) {
 int main(int argc, char** argv) {
   const int steps = argc > 1 ? std::max(3, std::atoi(argv[1])) : 20;
   const bool small = argc > 2 && std::string(argv[2]) == "small";
+  const std::string only = argc > 3 ? argv[3] : "";  // front | dye | threads; all when absent
   using LS = LinearSolver;
   const std::vector<Setting> settings = {
       {"cheap: Jacobi 5 / Jacobi 20", {LS::kJacobi, 5, 1e-6}, {LS::kJacobi, 20, 1e-6}},
@@ -110,6 +111,7 @@ int main(int argc, char** argv) {
   std::vector<Eigen::Vector3i> grids = {{22, 22, 22}, {32, 32, 18}, {40, 40, 40}, {64, 64, 28}};
   if (small) grids.resize(2);
 
+  if (only.empty() || only == "front") {
   std::printf("fluid step, saline cavity with jet, dt = 30 ms, %d steps (first one excluded from timing);\n"
               "ms/step is wall time, cpu ms the process CPU time per step (equal on an idle machine)\n", steps);
   for (const Eigen::Vector3i& cells : grids) {
@@ -125,12 +127,41 @@ int main(int argc, char** argv) {
                   s.advection == Advection::kMacCormack ? std::nan("") : rel_l2(r.state, ref.state));
     }
   }
+  // Passive dye in a closed, swirling cavity (valves shut): semi-Lagrangian transport is not
+  // conservative; the per-step defect (removed by the global fixer) and the remaining drift of
+  // Σ c h³ are the figures (spec §8.2 item 7: < 1 %/s at default settings).
+  }
+  if (only.empty() || only == "dye") {
+  std::printf("\nblood/dye volume drift, closed cavity, swirl 5 rad/s, default setting, 100 steps of 30 ms\n");
+  for (const Eigen::Vector3i& cells : grids) {
+    for (Backtrace bt : {Backtrace::kEuler, Backtrace::kRK2}) {
+      StableFluidsModel m = cavity_model(cells, settings[1], 1);
+      m.backtrace = bt;
+      m.initial_commands = {0.0, 0.0, 0.0};
+      StableFluids f(m, cavity_mask(m.grid));
+      const Eigen::Vector3d c = 0.5 * m.grid.spacing_m * cells.cast<double>();
+      f.set_velocity([&](const Eigen::Vector3d& x) -> Eigen::Vector3d { return 5.0 * Eigen::Vector3d(-(x.y() - c.y()), x.x() - c.x(), 0.0); });
+      f.project(0.03);
+      f.set_blood([&](const Eigen::Vector3d& x) { return (x - c - Eigen::Vector3d(0.006, 0, 0)).norm() < 0.005 ? 1.0 : 0.0; });
+      const double v0 = f.blood_volume_m3();
+      double defect = 0.0;
+      for (int k = 0; k < 100; ++k) defect += std::abs(f.step(0.03).blood_defect);
+      std::printf("  grid %dx%dx%d, %-5s back-trace: transport defect %.3f %%/s (mean |per step|, fixed); "
+                  "dye volume %.4g -> %.4g mL (%+.2g %%/s)\n", cells.x(), cells.y(), cells.z(),
+                  bt == Backtrace::kRK2 ? "RK2" : "Euler", 100.0 * defect / 3.0, v0 * 1e6, f.blood_volume_m3() * 1e6,
+                  100.0 * (f.blood_volume_m3() / v0 - 1.0) / 3.0);
+    }
+  }
+
+  }
+  if (only.empty() || only == "threads") {
   std::printf("\nslab-parallel speed-up (default setting), identical fields required\n");
   for (const Eigen::Vector3i& cells : grids) {
     const Run one = run(cells, settings[1], 1, steps), two = run(cells, settings[1], 2, steps);
     std::printf("  grid %dx%dx%d: 1 thread %.2f ms, 2 threads %.2f ms, speed-up %.2fx, fields %s\n", cells.x(), cells.y(),
                 cells.z(), one.ms_per_step, two.ms_per_step, one.ms_per_step / two.ms_per_step,
                 rel_l2(one.state, two.state) == 0.0 ? "identical" : "DIFFER");
+  }
   }
   return 0;
 }

@@ -88,3 +88,30 @@ TEST(Blood, AdvectedByUniformFlow) {
 
 }  // namespace
 }  // namespace tessera::fluid
+
+namespace tessera::fluid {
+namespace {
+
+// Closed, swirling cavity (valves shut): the blood volume Σ c h³ is kept by the global mass fixer to
+// round-off, the per-step transport defect it removes is reported, and c stays in [0, 1].
+TEST(Blood, ClosedCavityConservesBloodVolume) {
+  StableFluidsModel m = testing::no_ports(StableFluidsModel{});
+  m.grid.cells = {20, 20, 12};
+  const Eigen::Vector3d c(0.010, 0.010, 0.006);
+  StableFluids f(m, testing::ellipsoid(m.grid, c, {0.009, 0.009, 0.0055}));
+  f.set_velocity([&](const Eigen::Vector3d& x) -> Eigen::Vector3d { return 5.0 * Eigen::Vector3d(-(x.y() - c.y()), x.x() - c.x(), 0.0); });
+  f.project(0.03);
+  f.set_blood([&](const Eigen::Vector3d& x) { return (x - c - Eigen::Vector3d(0.004, 0, 0)).norm() < 0.003 ? 1.0 : 0.0; });
+  const double v0 = f.blood_volume_m3();
+  double defect = 0.0;
+  for (int s = 0; s < 50; ++s) defect = std::max(defect, std::abs(f.step(0.03).blood_defect));
+  EXPECT_NEAR(f.blood_volume_m3() / v0, 1.0, 1e-12);
+  EXPECT_GT(defect, 0.0);  // the transport alone is not conservative
+  for (double b : f.state().blood) {
+    EXPECT_GE(b, 0.0);
+    EXPECT_LE(b, 1.0);
+  }
+}
+
+}  // namespace
+}  // namespace tessera::fluid

@@ -272,6 +272,22 @@ void StableFluids::set_velocity(const std::function<Eigen::Vector3d(const Eigen:
     }
 }
 
+void StableFluids::set_blood(const std::function<double(const Eigen::Vector3d&)>& concentration) {
+  const Grid& g = model_.grid;
+  for (int n : work_->fluid) {
+    const Eigen::Vector3i c = g.cell_of_index(n);
+    const double v = concentration(g.cell_centre_m(c.x(), c.y(), c.z()));
+    require(std::isfinite(v) && v >= 0.0, "blood", "concentration must be finite and >= 0", n);
+    state_.blood[n] = v;
+  }
+}
+
+double StableFluids::blood_volume_m3() const {
+  double sum = 0.0;
+  for (int n : work_->fluid) sum += state_.blood[n];
+  return sum * std::pow(model_.grid.spacing_m, 3);
+}
+
 namespace {
 
 void rebuild_topology(const StableFluidsModel& m, const StableFluidsState& s, StableFluids::Work& w) {
@@ -888,6 +904,11 @@ FluidStepReport StableFluids::step(double dt_s) {
       any = any || nearest >= 0;
     }
     if (any) {
+      // Blood volume before transport, less what the outflow port carries away this step.
+      double before = 0.0, carried = 0.0;
+      for (int n : w.fluid) before += c[n];
+      for (int n : w.outflow) carried += c[n];
+      const double expected = std::max(0.0, before - carried * q_out * dt_s / (cell_volume * w.outflow.size()));
       for (size_t p = 0; p + 1 < w.halo_start.size(); ++p) {
         double s = 0.0;
         for (int o = w.halo_start[p]; o < w.halo_start[p + 1]; ++o) s += c[w.halo_cells[o]];
@@ -922,6 +943,27 @@ FluidStepReport StableFluids::step(double dt_s) {
             }
           });
           for (int n : w.fluid) c[n] = y[n];
+        }
+      }
+      // Global mass fixer (semi-Lagrangian transport is not conservative; Priestley 1993, "A
+      // quasi-conservative version of the semi-Lagrangian advection scheme", Mon. Weather Rev.
+      // 121): rescale to the expected blood volume, c ≤ 1 kept by handing what the cap removes to
+      // the cells with head-room, in proportion to 1 − c; the relative defect is reported.
+      double after = 0.0;
+      for (int n : w.fluid) after += c[n];
+      if (after > 0.0) {
+        rep.blood_defect = after / expected - 1.0;
+        const double scale = expected / after;
+        double capped = 0.0, room = 0.0;
+        for (int n : w.fluid) {
+          const double v = c[n] * scale;
+          c[n] = std::min(1.0, v);
+          capped += v - c[n];
+          room += 1.0 - c[n];
+        }
+        if (capped > 0.0 && room > 0.0) {
+          const double share = std::min(1.0, capped / room);
+          for (int n : w.fluid) c[n] += share * (1.0 - c[n]);
         }
       }
     }

@@ -25,6 +25,8 @@ struct FluidStepReport {
   double max_speed_m_s = 0.0;
   double cfl = 0.0;                   // max speed · Δt / h
   double kinetic_energy_J = 0.0;
+  double blood_defect = 0.0;          // relative blood-volume error of this step's transport, removed by
+                                      // the global mass fixer (0 when there is no blood)
   int fluid_cells = 0;
   std::vector<std::string> warnings;  // the model left its valid range (empty when all is well)
 };

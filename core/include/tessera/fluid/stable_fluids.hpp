@@ -158,6 +158,10 @@ class StableFluids final : public DistensionFluid {
   void set_wall_velocity(int i, int j, int k, const Eigen::Vector3d& velocity_m_s);
   // Sets the face velocities from a world-frame field sampled at face centres (walls re-applied).
   void set_velocity(const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& field_m_s);
+  // Sets the blood concentration of the fluid cells from a field sampled at cell centres.
+  void set_blood(const std::function<double(const Eigen::Vector3d&)>& concentration);
+  // Σ c h³ over the fluid cells [m³ of blood-equivalent volume].
+  double blood_volume_m3() const;
   // The individual stages (step() runs them in order); project() returns its report fields.
   void diffuse(double dt_s);
   void advect(double dt_s);
