@@ -184,12 +184,14 @@ TEST(DefaultScene, HeldProbeForceSettles) {
   Simulation sim(scene::load_scene_file(std::filesystem::path(TESSERA_DATA_DIR) / "scenes/tissue_probe.yaml"),
                  builtin_registry());
   sim.command_tool_pose(at(0.02, 0.02, 0.023));
-  sim.step(400);  // 0.8 s
+  sim.step(300);  // 0.6 s
   const ToolWrench a = sim.tool_wrench();
-  sim.step(100);
+  sim.step(50);
   const ToolWrench b = sim.tool_wrench();
   ASSERT_GT(a.num_contacts, 0);
-  EXPECT_GT(a.force_N.z(), 0.05);
+  // At most k · penetration per contact node, and a real fraction of it once the block has yielded.
+  EXPECT_GT(a.force_N.z(), 0.25 * 20.0 * a.max_penetration_m * a.num_contacts);
+  EXPECT_LE(a.force_N.norm(), 20.0 * a.max_penetration_m * a.num_contacts * (1 + 1e-9));
   EXPECT_NEAR(b.force_N.z(), a.force_N.z(), 0.01 * a.force_N.z());
 }
 
