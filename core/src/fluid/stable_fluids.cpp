@@ -510,6 +510,7 @@ int StableFluids::fluid_cell_count() const {
 // boundary faces enter with their value; a solid face across a no-slip wall is the ghost 2u_w − u
 // (wall half-way), across a free-slip wall the mirror u (spec §3.3.2, §3.4).
 void StableFluids::diffuse(double dt_s) {
+  require(dt_s > 0.0 && std::isfinite(dt_s), "dt_s", "time step must be positive and finite");
   ensure_current(model_, state_, *work_);
   Work& w = *work_;
   const Grid& g = model_.grid;
@@ -623,6 +624,7 @@ void StableFluids::diffuse(double dt_s) {
 // ½(φ − φ̃) of a forward-then-backward trace, limited to the stencil's extremes (Selle et al. 2008,
 // "An Unconditionally Stable MacCormack Method", eqs. 6–8), which keeps it bounded at any CFL.
 void StableFluids::advect(double dt_s) {
+  require(dt_s > 0.0 && std::isfinite(dt_s), "dt_s", "time step must be positive and finite");
   ensure_current(model_, state_, *work_);
   Work& w = *work_;
   const Grid& g = model_.grid;
@@ -669,6 +671,7 @@ void StableFluids::advect(double dt_s) {
 // Projection: ∇²_h q = ∇_h·u − s with ∂q/∂n = 0 at walls, u ← u − ∇_h q (spec §3.3.4). The mean of
 // the right-hand side is removed per connected region (the distension share, spec §3.4).
 FluidStepReport StableFluids::project(double dt_s) {
+  require(dt_s > 0.0 && std::isfinite(dt_s), "dt_s", "time step must be positive and finite");
   ensure_current(model_, state_, *work_);
   Work& w = *work_;
   const Grid& g = model_.grid;

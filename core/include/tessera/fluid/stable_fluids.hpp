@@ -19,8 +19,10 @@
 // fluid-cell counts; every stage reads level-t arrays and writes only its slab of the level-t+Δt
 // arrays (double buffers), with a join (the Meeting Point) after each stage and each Jacobi sweep.
 // Jacobi and red-black Gauss–Seidel are bitwise independent of the thread count, and so is PCG
-// (Eigen's, serial); sums are formed per z-layer and then added in layer order, so every field and
-// diagnostic is identical for any number of threads.
+// (Eigen's, serial); sums (region means, energy, blood volume) run serially in cell order, so every
+// field and diagnostic is identical for any number of threads. On a machine whose cores are shared
+// with other busy threads, OpenMP's spinning joins make threads > 1 slower than 1 (see the bench);
+// OMP_WAIT_POLICY=PASSIVE avoids the spinning.
 #pragma once
 
 #include <Eigen/Core>
