@@ -1,6 +1,7 @@
 // bench_jaw_solver — speed and accuracy of the jaw/larynx simulator (spec jaw-larynx-rigid-muscle §12):
 //  1. ms per step and real-time factor at dt = 1 ms and 0.1 ms for Bullet's sequential-impulse (PGS),
-//     MLCP-Dantzig and MLCP-Lemke solvers (real-time factor from process CPU time, since the build
+//     MLCP-Dantzig and MLCP-Lemke solvers and the linearised backward Euler (implicit, Bullet's Dantzig
+//     for its MLCP) (real-time factor from process CPU time, since the build
 //     machine is shared), and the incisor-trajectory error of each against the RK4
 //     reference at 0.1 ms, on the wide-gape task (data/jaw/tasks/wide_gape.yaml);
 //  2. step-size convergence: incisor error vs the reference for one Bullet step per dt (no sub-steps);
@@ -79,7 +80,7 @@ int main(int argc, char** argv) {
     std::printf("1. Solver settings (Bullet sub-step <= 0.5 ms)\n");
     std::printf("%-8s %8s %10s %10s %10s %12s %14s %12s\n", "solver", "dt_ms", "ms/step", "cpu_ms/st", "x realtime",
                 "gap_mm", "incisor_err_mm", "max_viol_m");
-    for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke})
+    for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kImplicit})
       for (double dt : {1e-3, 1e-4}) {
         JawTask t = base;
         t.dt_s = dt;
@@ -100,7 +101,7 @@ int main(int argc, char** argv) {
                   r.ok ? r.samples.back().gap_m * 1e3 : NAN, incisor_error(r, ref) * 1e3, max_violation(r));
     }
 
-    std::printf("\n2. Step-size convergence, one step per dt (incisor error vs reference, mm)\n");
+    std::printf("\n2. Step-size convergence, one step per dt (incisor error vs reference, mm; 'unstable' = diverged or > 50 mm)\n");
     std::printf("%-8s", "dt_ms");
     const double dts[] = {10e-3, 5e-3, 2e-3, 1e-3, 0.5e-3, 0.2e-3};
     JawTask ref100_task = ref_task;
@@ -108,7 +109,7 @@ int main(int argc, char** argv) {
     const Run ref100 = run(model, ref100_task);
     for (double dt : dts) std::printf(" %9.1f", dt * 1e3);
     std::printf("\n");
-    for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kReferenceRK4}) {
+    for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kReferenceRK4, Solver::kImplicit}) {
       std::printf("%-8s", solver_name(s));
       for (double dt : dts) {
         JawTask t = base;
@@ -118,7 +119,7 @@ int main(int argc, char** argv) {
         t.options.max_substep_s = dt;
         const Run r = run(model, t);
         const double e = incisor_error(r, ref100);
-        if (std::isfinite(e) && e < 0.1)
+        if (std::isfinite(e) && e < 0.05)
           std::printf(" %9.4f", e * 1e3);
         else
           std::printf(" %9s", "unstable");
@@ -131,9 +132,9 @@ int main(int argc, char** argv) {
       JawModel m = model;
       for (Strand& st : m.strands) st.stiffness_N_per_m = std::max(st.stiffness_N_per_m, k);
       std::printf("membrane k >= %.0f N/m:", k);
-      for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kReferenceRK4}) {
+      for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kReferenceRK4, Solver::kImplicit}) {
         double stable = 0.0;
-        for (double dt : {0.05e-3, 0.1e-3, 0.2e-3, 0.3e-3, 0.5e-3, 0.7e-3, 1e-3, 1.5e-3, 2e-3, 3e-3, 5e-3}) {
+        for (double dt : {0.05e-3, 0.1e-3, 0.2e-3, 0.3e-3, 0.5e-3, 0.7e-3, 1e-3, 1.5e-3, 2e-3, 3e-3, 5e-3, 10e-3, 20e-3}) {
           SimOptions o;
           o.solver = s;
           o.max_substep_s = dt;

@@ -1,7 +1,7 @@
 // jaw_task — runs one jaw/larynx task (data/jaw/tasks/<task>.yaml) and writes the mid-incisor and hyoid
 // trajectories as CSV plus a PNG plot (data/jaw/plot_trajectory.py, the paper's Fig. 4 sagittal view).
 //
-//   jaw_task <task.yaml> <output_dir> [--solver pgs|dantzig|lemke|rk4] [--no-plot]
+//   jaw_task <task.yaml> <output_dir> [--solver pgs|dantzig|lemke|rk4|implicit] [--no-plot]
 // Prints the summary figures (final/max gap, hyoid displacement, constraint violation) to stdout.
 #include <cstdlib>
 #include <filesystem>
@@ -15,7 +15,7 @@
 int main(int argc, char** argv) {
   using namespace tessera::rigid;
   if (argc < 3) {
-    std::cerr << "usage: jaw_task <task.yaml> <output_dir> [--solver pgs|dantzig|lemke|rk4] [--no-plot]\n";
+    std::cerr << "usage: jaw_task <task.yaml> <output_dir> [--solver pgs|dantzig|lemke|rk4|implicit] [--no-plot]\n";
     return 2;
   }
   try {

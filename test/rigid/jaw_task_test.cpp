@@ -201,6 +201,73 @@ TEST(JawConstraints, BitePlaneParallelToTheTmjPlanesStaysSolvable) {
   }
 }
 
+TEST(ImplicitEuler, StiffAndLightExtremesStayStableAtLargeSteps) {
+  // Spec §12.10: hyoid 1 g and every strand at 60 000 N/m, all muscles fully active. The linearised
+  // backward Euler stays finite and bounded at 1, 5 and 10 ms; Bullet's explicit force elements need a
+  // step below ≈ 2/ω (they diverge already at 1 ms).
+  JawModel m = model();
+  m.bodies[m.body("hyoid")].mass_kg = 0.001;
+  m.bodies[m.body("hyoid")].principal_inertia_kg_m2 *= 0.1;
+  for (Strand& st : m.strands) st.stiffness_N_per_m = 60000.0;
+  for (double h : {1e-3, 5e-3, 10e-3}) {
+    SimOptions o;
+    o.solver = Solver::kImplicit;
+    o.max_substep_s = h;
+    JawSimulator sim(m, o);
+    sim.excitations().set_all(1.0);
+    double worst = 0.0;
+    for (int i = 0; i < static_cast<int>(std::lround(0.5 / h)); ++i) {
+      ASSERT_NO_THROW(sim.step(h)) << "h = " << h;
+      worst = std::max(worst, sim.constraint_violation_m());
+      ASSERT_LT(std::fabs(sim.mechanical_energy_J()), 1.0) << "h = " << h;
+    }
+    EXPECT_LT(worst, 1e-4) << "h = " << h;
+  }
+  SimOptions o;
+  o.solver = Solver::kDantzig;
+  o.max_substep_s = 1e-3;
+  JawSimulator explicit_sim(m, o);
+  explicit_sim.excitations().set_all(1.0);
+  bool diverged = false;
+  for (int i = 0; i < 500 && !diverged; ++i) {
+    try {
+      explicit_sim.step(1e-3);
+      diverged = explicit_sim.constraint_violation_m() > 1e-3 || std::fabs(explicit_sim.mechanical_energy_J()) > 1.0;
+    } catch (const Error&) {
+      diverged = true;
+    }
+  }
+  EXPECT_TRUE(diverged);
+}
+
+TEST(ImplicitEuler, IncisorErrorFallsWithTheStep) {
+  // Spec §12.11: wide-gape incisor path against the RK4 0.1 ms reference for h = 10, 5, 2, 1 ms; the
+  // error shrinks linearly with h (first order).
+  JawTask task = load_jaw_task(jaw_data_dir() / "tasks" / "wide_gape.yaml");
+  task.sample_rate_Hz = 100.0;
+  JawTask ref = task;
+  ref.dt_s = 1e-4;
+  ref.options.solver = Solver::kReferenceRK4;
+  ref.options.max_substep_s = 1e-4;
+  const std::vector<TaskSample> r = run_jaw_task(model(), ref);
+  std::vector<double> err;
+  for (double h : {10e-3, 5e-3, 2e-3, 1e-3}) {
+    JawTask t = task;
+    t.dt_s = h;
+    t.options.solver = Solver::kImplicit;
+    t.options.max_substep_s = h;
+    const std::vector<TaskSample> s = run_jaw_task(model(), t);
+    double e = 0.0;
+    for (std::size_t i = 0; i < std::min(s.size(), r.size()); ++i)
+      e = std::max(e, (s[i].incisor_skull_m - r[i].incisor_skull_m).norm());
+    err.push_back(e);
+  }
+  // Measured: 12.7, 7.8, 3.7, 1.9 mm.
+  for (std::size_t i = 1; i < err.size(); ++i) EXPECT_LT(err[i], err[i - 1]) << i;
+  EXPECT_LT(err.back(), 0.3 * err.front());
+  EXPECT_NEAR(err[3] / err[2], 0.5, 0.15) << "first order between 2 and 1 ms";
+}
+
 TEST(JawTasks, BadTaskFilesNameTheKey) {
   const std::string path = ::testing::TempDir() + "bad_task.yaml";
   std::ofstream(path) << "task: x\nduration_s: 1\ndt_s: 0.001\nexcitation:\n  closers: [0, 0.5, 0.1]\n";

@@ -29,7 +29,7 @@ JawModel one_body(const Eigen::Vector3d& com = Eigen::Vector3d::Zero()) {
   return m;
 }
 
-const Solver kAll[] = {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kReferenceRK4};
+const Solver kAll[] = {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kReferenceRK4, Solver::kImplicit};
 
 TEST(FreeBody, FallsOnTheParabola) {
   const JawModel m = one_body();

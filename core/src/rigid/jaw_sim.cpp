@@ -31,9 +31,10 @@ Solver parse_solver(const std::string& name, const std::string& field) {
   if (name == "dantzig") return Solver::kDantzig;
   if (name == "lemke") return Solver::kLemke;
   if (name == "rk4") return Solver::kReferenceRK4;
+  if (name == "implicit") return Solver::kImplicit;
   ErrorContext c;
   c.field = field;
-  throw Error("'" + name + "' is not one of: pgs, dantzig, lemke, rk4", c);
+  throw Error("'" + name + "' is not one of: pgs, dantzig, lemke, rk4, implicit", c);
 }
 
 const char* solver_name(Solver s) {
@@ -42,6 +43,7 @@ const char* solver_name(Solver s) {
     case Solver::kDantzig: return "dantzig";
     case Solver::kLemke: return "lemke";
     case Solver::kReferenceRK4: return "rk4";
+    case Solver::kImplicit: return "implicit";
   }
   return "dantzig";
 }
@@ -177,6 +179,27 @@ struct ConstraintKinematics {
     std::vector<char> out(g.size());
     for (std::size_t k = 0; k < g.size(); ++k) out[k] = g[k] < below;
     return out;
+  }
+
+  // Wrench of Gᵀλ (λ: row forces) on each constraint's first dynamic body, about its point, into
+  // sim.reactions_.
+  void accumulate_reactions(const Rows& r, const Eigen::VectorXd& lambda, const JawState& s) const {
+    const JawModel& m = sim.model_;
+    for (Wrench& w : sim.reactions_) w = Wrench{};
+    for (int i = 0; i < static_cast<int>(r.owner.size()); ++i) {
+      const int k = r.owner[i];
+      const bool plane = k < static_cast<int>(m.planes.size());
+      const int body = plane ? m.planes[k].point.body : m.hinges[k - m.planes.size()].body_a;
+      const int j = slot[body];
+      const Eigen::Vector3d F = r.J.row(i).segment<3>(6 * j).transpose() * lambda[i];
+      const Eigen::Vector3d T = r.J.row(i).segment<3>(6 * j + 3).transpose() * lambda[i];
+      const BodyState& b = s.bodies[body];
+      const Eigen::Vector3d local =
+          plane ? m.planes[k].point.point_body_m : m.bodies[body].T_skull_body.inverse() * m.hinges[k - m.planes.size()].pivot_skull_m;
+      const Eigen::Vector3d point = b.position_m + b.orientation * local;
+      sim.reactions_[k].force_N += F;
+      sim.reactions_[k].torque_Nm += T + (b.position_m - point).cross(F);
+    }
   }
 
   // `iterations` Gauss–Newton steps; one suffices when the drift per step is small (Bullet sub-steps).
@@ -446,7 +469,6 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
   void load(const JawState& s) override { touching = where(s, 1e-9); }
 
   void substep(JawState& s, double h) override {
-    const JawModel& m = sim.model_;
     Eigen::VectorXd lambda;
     Rows r0;
     // Classical RK4: stage k_i = (velocities of the stage state, u̇ at it); the quaternion derivative
@@ -479,21 +501,8 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
     next = stage_rate(s4, next, a4, h / 6);
     for (int b : dyn) next.bodies[b].orientation.normalize();
 
-    // Reactions at the start of the step: wrench of Gᵀλ on the row's first dynamic body, about its point.
-    for (Wrench& w : sim.reactions_) w = Wrench{};
-    for (int i = 0; i < static_cast<int>(r0.owner.size()); ++i) {
-      const int k = r0.owner[i];
-      const int body = k < static_cast<int>(m.planes.size()) ? m.planes[k].point.body : m.hinges[k - m.planes.size()].body_a;
-      const int j = slot[body];
-      const Eigen::Vector3d F = r0.J.row(i).segment<3>(6 * j).transpose() * lambda[i];
-      const Eigen::Vector3d T = r0.J.row(i).segment<3>(6 * j + 3).transpose() * lambda[i];
-      const Eigen::Vector3d point =
-          k < static_cast<int>(m.planes.size())
-              ? sim.point_world(m.planes[k].point)
-              : sim.point_world({body, m.bodies[body].T_skull_body.inverse() * m.hinges[k - m.planes.size()].pivot_skull_m});
-      sim.reactions_[k].force_N += F;
-      sim.reactions_[k].torque_Nm += T + (s.bodies[body].position_m - point).cross(F);
-    }
+    // Reactions at the start of the step.
+    accumulate_reactions(r0, lambda, s);
 
     // Projection: positions onto g = 0 (unilateral rows where they penetrate), then velocities onto
     // G u = 0 (unilateral rows only against approach: an inelastic impact).
@@ -502,6 +511,185 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
     next.time_s = s.time_s;
     s = next;
     touching = where(s, 1e-9);
+  }
+};
+
+// ------------------------------------------------------------------------------------------------------
+// Linearised backward Euler with velocity-level constraints (spec §6 "Production", Anitescu–Potra /
+// Stewart–Trinkle time stepping):
+//   (M − h D − h² K) u⁺ − Gᵀλ = M u + h f(q, u),
+//   G_bil u⁺ = −β/h g_bil,   0 ≤ λ_u ⊥ G_u u⁺ + (g_u > 0 ? g_u/h : β/h g_u) ≥ 0,   q⁺ = q ⊕ h u⁺,
+// with K = ∂f/∂q and D = ∂f/∂u of the muscles, strands and body damping (λ are impulses). The mixed LCP in
+// λ, (G A⁻¹ Gᵀ) λ − (target − G A⁻¹ rhs) = w, is solved by Bullet's Dantzig MLCP solver; if it reports
+// failure, by an active-set solve of the same system. The element stiffness ignores the rotation of the
+// lever arms (the "geometric" torque terms), a common simplification that keeps K symmetric.
+struct ImplicitBackend : JawSimulator::Backend, ConstraintKinematics {
+  btDantzigSolver lcp;
+  std::vector<Eigen::Vector3d> force, torque;
+
+  explicit ImplicitBackend(JawSimulator& s) : ConstraintKinematics(s) {}
+
+  void load(const JawState&) override {}
+
+  // Adds the linearisation of one axial element (tension F along ê = (a − b)/l) to K and D.
+  void add_element(const JawState& s, const Attachment& A, const Attachment& B, double F, double dF_dl,
+                   double dF_drate, Eigen::MatrixXd& K, Eigen::MatrixXd& D) const {
+    const JawModel& m = sim.model_;
+    auto world = [&](const Attachment& x) {
+      return m.bodies[x.body].fixed ? Eigen::Vector3d(sim.T_world_ground_[x.body] * x.point_body_m)
+                                    : Eigen::Vector3d(s.bodies[x.body].position_m + s.bodies[x.body].orientation * x.point_body_m);
+    };
+    const Eigen::Vector3d a = world(A), b = world(B);
+    const double l = (a - b).norm();
+    if (!(l > 1e-9)) return;
+    const Eigen::Vector3d e = (a - b) / l;
+    const Eigen::Matrix3d ee = e * e.transpose();
+    const Eigen::Matrix3d Kp = dF_dl * ee + (F / l) * (Eigen::Matrix3d::Identity() - ee);  // δf_b = Kp (δa − δb)
+    const Eigen::Matrix3d Kd = dF_drate * ee;
+    // Point Jacobians on the body twist: δa = [I, −[r_a]×] δx_A.
+    auto jac = [&](const Attachment& x, const Eigen::Vector3d& at) {
+      Eigen::Matrix<double, 3, 6> J;
+      const Eigen::Vector3d r = at - s.bodies[x.body].position_m;
+      J << Eigen::Matrix3d::Identity(), -(Eigen::Matrix3d() << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0).finished();
+      return J;
+    };
+    const int ja = m.bodies[A.body].fixed ? -1 : slot[A.body], jb = m.bodies[B.body].fixed ? -1 : slot[B.body];
+    const Eigen::Matrix<double, 3, 6> Ja = ja >= 0 ? jac(A, a) : Eigen::Matrix<double, 3, 6>::Zero();
+    const Eigen::Matrix<double, 3, 6> Jb = jb >= 0 ? jac(B, b) : Eigen::Matrix<double, 3, 6>::Zero();
+    // f_b = +F ê, f_a = −F ê:  ∂(J_bᵀ f_b)/∂x = J_bᵀ Kp (J_a δx_A − J_b δx_B), and the opposite for a.
+    for (const auto& [M3, out] : {std::pair<const Eigen::Matrix3d&, Eigen::MatrixXd&>{Kp, K},
+                                  std::pair<const Eigen::Matrix3d&, Eigen::MatrixXd&>{Kd, D}}) {
+      if (jb >= 0) {
+        out.block<6, 6>(6 * jb, 6 * jb) -= Jb.transpose() * M3 * Jb;
+        if (ja >= 0) out.block<6, 6>(6 * jb, 6 * ja) += Jb.transpose() * M3 * Ja;
+      }
+      if (ja >= 0) {
+        out.block<6, 6>(6 * ja, 6 * ja) -= Ja.transpose() * M3 * Ja;
+        if (jb >= 0) out.block<6, 6>(6 * ja, 6 * jb) += Ja.transpose() * M3 * Jb;
+      }
+    }
+  }
+
+  void substep(JawState& s, double h) override {
+    const JawModel& m = sim.model_;
+    const int n = static_cast<int>(dyn.size());
+    sim.force_elements(s, force, torque);
+    Eigen::VectorXd f(6 * n), u(6 * n);
+    Eigen::MatrixXd M = Eigen::MatrixXd::Zero(6 * n, 6 * n), K = M, D = M;
+    for (int j = 0; j < n; ++j) {
+      const Body& b = m.bodies[dyn[j]];
+      const BodyState& st = s.bodies[dyn[j]];
+      const Eigen::Matrix3d R = st.orientation.toRotationMatrix();
+      const Eigen::Matrix3d Iw = R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose();
+      const Eigen::Vector3d w = st.angular_velocity_rad_per_s;
+      M.block<3, 3>(6 * j, 6 * j) = b.mass_kg * Eigen::Matrix3d::Identity();
+      M.block<3, 3>(6 * j + 3, 6 * j + 3) = Iw;
+      D.block<3, 3>(6 * j, 6 * j) -= b.mass_kg * b.linear_damping_per_s * Eigen::Matrix3d::Identity();
+      D.block<3, 3>(6 * j + 3, 6 * j + 3) -= b.angular_damping_per_s * Iw;
+      f.segment<3>(6 * j) = force[dyn[j]] + b.mass_kg * m.gravity_m_per_s2;
+      f.segment<3>(6 * j + 3) = torque[dyn[j]] - w.cross(Iw * w);
+      u.segment<3>(6 * j) = st.velocity_m_per_s;
+      u.segment<3>(6 * j + 3) = w;
+    }
+    // f(q, u) includes the body damping D_body u; the linearisation f(q⁺, u⁺) ≈ f + h K u⁺ + D (u⁺ − u)
+    // then gives the right-hand side M u + h (f − D u) with D the total (body + element) damping.
+    f += D * u;
+    for (std::size_t i = 0; i < m.muscles.size(); ++i) {
+      const MuscleElement& e = m.muscles[i];
+      if (sim.forces_N_[i] <= 0.0) continue;  // slack (tension-only): no stiffness
+      const muscle::Tension t = muscle::tension(e.params, s.activations[i], sim.lengths_m_[i],
+                                                rate(s, e.origin, e.insertion), sim.passive_scale_[i]);
+      add_element(s, e.origin, e.insertion, sim.forces_N_[i], t.dforce_dlength_N_per_m, t.dforce_drate_Ns_per_m, K, D);
+    }
+    for (std::size_t i = 0; i < m.strands.size(); ++i) {
+      const Strand& st = m.strands[i];
+      add_element(s, st.a, st.b, sim.strand_forces_N_[i], st.stiffness_N_per_m, st.damping_Ns_per_m, K, D);
+    }
+    const Eigen::MatrixXd A = M - h * D - h * h * K;
+    const Eigen::VectorXd rhs = M * u + h * (f - D * u);
+    const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
+    const Rows r = rows(s, std::vector<char>(m.planes.size(), 1));
+    const int rows_n = static_cast<int>(r.owner.size());
+    const Eigen::MatrixXd AinvGt = lu.solve(r.J.transpose());
+    const Eigen::VectorXd u_free = lu.solve(rhs);
+    const Eigen::MatrixXd S = r.J * AinvGt;
+    Eigen::VectorXd target(rows_n);
+    const double beta = sim.options_.erp;
+    for (int i = 0; i < rows_n; ++i)
+      target[i] = is_unilateral(r.owner[i]) && r.g[i] > 0.0 ? -r.g[i] / h : -beta * r.g[i] / h;
+    const Eigen::VectorXd b = target - r.J * u_free;
+    Eigen::VectorXd lambda = solve_mlcp(S, b, r);
+    const Eigen::VectorXd u_next = u_free + AinvGt * lambda;
+    for (int j = 0; j < n; ++j) {
+      BodyState& st = s.bodies[dyn[j]];
+      st.velocity_m_per_s = u_next.segment<3>(6 * j);
+      st.angular_velocity_rad_per_s = u_next.segment<3>(6 * j + 3);
+      st.position_m += h * st.velocity_m_per_s;
+      st.orientation = (exp_map(h * st.angular_velocity_rad_per_s) * st.orientation).normalized();
+    }
+    accumulate_reactions(r, lambda / h, s);
+    if (sim.options_.projection) project_positions(s, 1);
+  }
+
+  double rate(const JawState& s, const Attachment& A, const Attachment& B) const {
+    const JawModel& m = sim.model_;
+    auto pos = [&](const Attachment& x) {
+      return m.bodies[x.body].fixed ? Eigen::Vector3d(sim.T_world_ground_[x.body] * x.point_body_m)
+                                    : Eigen::Vector3d(s.bodies[x.body].position_m + s.bodies[x.body].orientation * x.point_body_m);
+    };
+    auto vel = [&](const Attachment& x) {
+      if (m.bodies[x.body].fixed) return Eigen::Vector3d::Zero().eval();
+      const BodyState& b = s.bodies[x.body];
+      return Eigen::Vector3d(b.velocity_m_per_s + b.angular_velocity_rad_per_s.cross(b.orientation * x.point_body_m));
+    };
+    const Eigen::Vector3d d = pos(A) - pos(B);
+    const double l = d.norm();
+    return l > 1e-9 ? (d / l).dot(vel(A) - vel(B)) : 0.0;
+  }
+
+  // (S λ − b) = w, λ_bil free, λ_u ≥ 0 ⊥ w_u ≥ 0: Bullet's Dantzig solver (single precision), else an
+  // active-set solve in double precision.
+  Eigen::VectorXd solve_mlcp(const Eigen::MatrixXd& S, const Eigen::VectorXd& b, const Rows& r) {
+    const int k = static_cast<int>(b.size());
+    Eigen::VectorXd lambda = Eigen::VectorXd::Zero(k);
+    if (k == 0) return lambda;
+    btMatrixXu A(k, k);
+    btVectorXu bb(k), x(k), lo(k), hi(k);
+    btAlignedObjectArray<int> dependency;
+    dependency.resize(k, -1);
+    for (int i = 0; i < k; ++i) {
+      for (int j = 0; j < k; ++j) A.setElem(i, j, btScalar(S(i, j)));
+      bb[i] = btScalar(b[i]);
+      x[i] = 0;
+      lo[i] = is_unilateral(r.owner[i]) ? btScalar(0) : -SIMD_INFINITY;
+      hi[i] = SIMD_INFINITY;
+    }
+    if (lcp.solveMLCP(A, bb, x, lo, hi, dependency, 100)) {
+      for (int i = 0; i < k; ++i) lambda[i] = x[i];
+      if (lambda.allFinite()) return lambda;
+    }
+    std::vector<char> on(k, 1);
+    for (int pass = 0; pass <= k; ++pass) {
+      std::vector<int> idx;
+      for (int i = 0; i < k; ++i)
+        if (on[i]) idx.push_back(i);
+      Eigen::MatrixXd Ss(idx.size(), idx.size());
+      Eigen::VectorXd bs(idx.size());
+      for (std::size_t i = 0; i < idx.size(); ++i) {
+        bs[i] = b[idx[i]];
+        for (std::size_t j = 0; j < idx.size(); ++j) Ss(i, j) = S(idx[i], idx[j]);
+      }
+      const Eigen::VectorXd ls = solve_schur(Ss, bs);
+      lambda.setZero();
+      int worst = -1;
+      for (std::size_t i = 0; i < idx.size(); ++i) {
+        lambda[idx[i]] = ls[i];
+        if (is_unilateral(r.owner[idx[i]]) && ls[i] < 0.0 && (worst < 0 || ls[i] < lambda[worst])) worst = idx[i];
+      }
+      if (worst < 0) break;
+      on[worst] = 0;
+    }
+    return lambda;
   }
 };
 
@@ -530,6 +718,8 @@ JawSimulator::JawSimulator(const JawModel& model, SimOptions options)
   }
   if (options_.solver == Solver::kReferenceRK4)
     backend_ = std::make_unique<Rk4Backend>(*this);
+  else if (options_.solver == Solver::kImplicit)
+    backend_ = std::make_unique<ImplicitBackend>(*this);
   else
     backend_ = std::make_unique<BulletBackend>(*this);
   backend_->load(state_);

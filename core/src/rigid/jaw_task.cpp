@@ -26,7 +26,7 @@ JawTask load_jaw_task(const std::filesystem::path& file) {
   t.duration_s = p.number("duration_s", scene::Range::positive());
   t.dt_s = p.number("dt_s", scene::Range::closed(1e-6, 0.1));
   t.sample_rate_Hz = p.number("sample_rate_Hz", 200.0, scene::Range::positive());
-  t.options.solver = parse_solver(p.choice("solver", {"pgs", "dantzig", "lemke", "rk4"}, "dantzig"), "solver");
+  t.options.solver = parse_solver(p.choice("solver", {"pgs", "dantzig", "lemke", "rk4", "implicit"}, "dantzig"), "solver");
   t.options.max_substep_s = p.number("max_substep_s", t.options.max_substep_s, scene::Range::positive());
   t.options.head_rotation_rad = p.number("head_rotation_deg", 0.0, scene::Range::closed(-45.0, 45.0)) * M_PI / 180.0;
   t.options.activation_dynamics = p.boolean("activation_dynamics", false);

@@ -1,8 +1,8 @@
 // JawSimulator — forward dynamics of a JawModel under muscle excitations (spec jaw-larynx-rigid-muscle §6).
 //
 // Model/state split (like mjModel/mjData): the JawModel is immutable; JawState is everything a step
-// changes (body poses and velocities, muscle activations, time). Two integrators behind one interface:
-//  - Bullet (production): btDiscreteDynamicsWorld, semi-implicit Euler with velocity-level constraints.
+// changes (body poses and velocities, muscle activations, time). Three integrators behind one interface:
+//  - Bullet: btDiscreteDynamicsWorld, semi-implicit Euler with velocity-level constraints.
 //    The TMJ and bite constraints are one-row Bullet constraints (bilateral / unilateral λ ≥ 0), the
 //    cricothyroid a btHingeConstraint; the constraint problem is solved by Bullet's MLCP solver with its
 //    Dantzig or Lemke back end, or by its sequential-impulse (projected Gauss–Seidel) solver; optionally
@@ -12,6 +12,9 @@
 //  - Reference: explicit RK4 on the Newton–Euler equations with acceleration-level constraint forces
 //    (M u̇ = f + Gᵀλ, G u̇ = −Ġu) and position/velocity projection after every step; the unilateral bite
 //    row is in the active set while it touches and its λ stays ≥ 0, an arrival is an inelastic impact.
+//  - Implicit: linearised backward Euler on the velocities with the muscle/strand/damping Jacobians and
+//    velocity-level constraints (the spec's production scheme), the mixed LCP solved by Bullet's Dantzig
+//    MLCP solver (max_substep_s bounds its step as for Bullet).
 // Frames: world = skull frame S with the head upright; with a head rotation θ (spec §7) the skull-fixed
 // geometry and the mandible's start pose are turned about the head pivot by θ about +x (backward = chin
 // up, θ > 0), the sternum stays; gravity stays −z in the world.
@@ -27,8 +30,9 @@
 
 namespace tessera::rigid {
 
-enum class Solver { kSequentialImpulse, kDantzig, kLemke, kReferenceRK4 };
-Solver parse_solver(const std::string& name, const std::string& field);  // "pgs", "dantzig", "lemke", "rk4"
+enum class Solver { kSequentialImpulse, kDantzig, kLemke, kReferenceRK4, kImplicit };
+// "pgs", "dantzig", "lemke", "rk4", "implicit"
+Solver parse_solver(const std::string& name, const std::string& field);
 const char* solver_name(Solver s);
 
 struct SimOptions {
@@ -125,6 +129,7 @@ class JawSimulator {
   std::unique_ptr<Backend> backend_;
   friend struct BulletBackend;
   friend struct ConstraintKinematics;
+  friend struct ImplicitBackend;
   friend struct Rk4Backend;
 };
 

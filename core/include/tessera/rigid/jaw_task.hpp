@@ -6,7 +6,7 @@
 //   duration_s: 1.5
 //   dt_s: 0.001
 //   sample_rate_Hz: 200
-//   solver: dantzig                 # pgs | dantzig | lemke | rk4   (optional, default dantzig)
+//   solver: dantzig                 # pgs | dantzig | lemke | rk4 | implicit (default dantzig)
 //   max_substep_s: 0.0005           # optional
 //   head_rotation_deg: 15           # optional, backward > 0
 //   passive_scale: {closers: 0.5}   # optional, per muscle / pair / group
