@@ -2,20 +2,16 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <string>
 
+#include "../support/temp_file.hpp"
 #include "tessera/common/error.hpp"
 
 namespace tessera::scene {
 namespace {
 
 std::filesystem::path write_scene(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "tessera_scene_test";
-  std::filesystem::create_directories(dir);
-  const auto p = dir / name;
-  std::ofstream(p) << text;
-  return p;
+  return test::write_temp_file("tessera_scene_test", name, text);
 }
 
 // Loads `text` and returns the Error it raises; fails the test if it loads.

@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 
+#include "../support/temp_file.hpp"
 #include "tessera/common/error.hpp"
 #include "tessera/world/tool_command.hpp"
 
@@ -11,11 +11,7 @@ namespace tessera::world {
 namespace {
 
 std::filesystem::path write_scene(const std::string& name, const std::string& text) {
-  const auto dir = std::filesystem::temp_directory_path() / "tessera_world_test";
-  std::filesystem::create_directories(dir);
-  const auto p = dir / name;
-  std::ofstream(p) << text;
-  return p;
+  return test::write_temp_file("tessera_world_test", name, text);
 }
 
 const std::string kTissue = R"(  tissue:
