@@ -1,6 +1,7 @@
 // Per-step cost of the stiffness-warped (corotational) implicit Euler step on one core, per solver
 // and mesh size: the demo block (~1.5k tets, goal 500–1000 Hz), the tongue-sized body (3.6k tets,
-// goal <= 10 ms), 5k, 12k (quick) and 24k, 98k tets (full: cells 20 and 32). Usage: bench_tissue_speed [--quick] [--csv out.csv] [--cells N] [--solver NAME] [--tolerance TOL]
+// goal <= 10 ms), 5k, 12k (quick) and 24k, 98k tets (full: cells 20 and 32). Usage: bench_tissue_speed [--quick] [--csv out.csv] [--cells N] [--solver NAME] [--tolerance TOL] [--five]
+// (--five: 5 tets per hexahedron instead of 6)
 #include <omp.h>
 
 #include <cstring>
@@ -16,12 +17,14 @@ int main(int argc, char** argv) {
   bool quick = false;
   std::string csv = "tissue_speed.csv", cells_only, solver_only;
   double tolerance = 1e-6;
+  mesh::HexSplit split = mesh::HexSplit::kSix;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
     if (!std::strcmp(argv[i], "--cells") && i + 1 < argc) cells_only = argv[++i];
     if (!std::strcmp(argv[i], "--solver") && i + 1 < argc) solver_only = argv[++i];
     if (!std::strcmp(argv[i], "--tolerance") && i + 1 < argc) tolerance = std::atof(argv[++i]);
+    if (!std::strcmp(argv[i], "--five")) split = mesh::HexSplit::kFive;
   }
   omp_set_num_threads(1);
   // Meshes: block 0.04 × 0.04 × 0.02 m with n × n × n/2 cells, 6 tets per cell.
@@ -55,7 +58,7 @@ int main(int argc, char** argv) {
       return r;
     }
     const int n = std::stoi(c.at("cells"));
-    const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.04, 0.04, 0.02), n, n, n / 2);
+    const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.04, 0.04, 0.02), n, n, n / 2, split);
     tissue::FemSpec s;
     s.material.law = tissue::MaterialLaw::kCorotational;
     s.material.young_modulus_Pa = 5e3;

@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
   omp_set_num_threads(1);
 
   // --- Pareto sweep on the cantilever.
-  const std::vector<std::string> cells = full ? std::vector<std::string>{"1", "2", "3", "4"} : std::vector<std::string>{"1", "2"};
+  const std::vector<std::string> cells = full ? std::vector<std::string>{"1", "2", "3"} : std::vector<std::string>{"1", "2"};
   const int n_ref = full ? 4 : 3;
   double ref_tip;
   {
@@ -87,9 +87,9 @@ int main(int argc, char** argv) {
   std::vector<bench::Knob> knobs = {{"material", {"linear", "corotational", "neo_hookean"}},
                                     {"element_order", {"1", "2"}},
                                     {"cells", cells},
-                                    {"dt_s", full ? std::vector<std::string>{"0.005", "0.01", "0.02", "0.04"} : std::vector<std::string>{"0.01", "0.04"}},
-                                    {"solver", full ? std::vector<std::string>{"ldlt", "cg", "cg_jacobi", "cg_ichol"} : std::vector<std::string>{"ldlt", "cg_jacobi"}},
-                                    {"tolerance", full ? std::vector<std::string>{"1e-4", "1e-6", "1e-8"} : std::vector<std::string>{"1e-6"}}};
+                                    {"dt_s", full ? std::vector<std::string>{"0.01", "0.02", "0.04"} : std::vector<std::string>{"0.01", "0.04"}},
+                                    {"solver", full ? std::vector<std::string>{"ldlt", "cg_jacobi", "cg_ichol"} : std::vector<std::string>{"ldlt", "cg_jacobi"}},
+                                    {"tolerance", full ? std::vector<std::string>{"1e-6", "1e-4"} : std::vector<std::string>{"1e-6"}}};
   bench::Sweep sweep("cantilever", knobs, "relative");
   sweep.run([&](const bench::Config& c) {
     bench::PointResult r;
@@ -124,8 +124,7 @@ int main(int argc, char** argv) {
       std::printf("  stopped: %s\n", e.what());
     }
     return r;
-  });
-  sweep.write_csv(out + "/tissue_sweep.csv");
+  }, out + "/tissue_sweep.csv");
 
   // --- Stability table: largest stable dt per stiffness (bisection over dt, 200 steps of a
   // gravity-loaded cantilever n = 1 from rest; unstable = Error or energy above 10× the static one).
@@ -178,8 +177,7 @@ int main(int argc, char** argv) {
       if (!stat.model().fixed_dof[d]) w2 = std::max(w2, rowsum(d) / stat.model().mass_kg(d / 3));
     r.extra["gershgorin_dt_s"] = 2.0 / std::sqrt(w2);
     return r;
-  });
-  stab.write_csv(out + "/tissue_stability.csv");
+  }, out + "/tissue_stability.csv");
 
   // --- Tongue Table 1 (full sweep only): WRP and LSD at h = 10 ms vs the Yeoh reference.
   if (full) {
@@ -218,8 +216,7 @@ int main(int argc, char** argv) {
       r.extra["max_error_m"] = max;
       r.extra["max_displacement_m"] = (reference[task->name] - tongue.mesh.positions_m).colwise().norm().maxCoeff();
       return r;
-    });
-    tt.write_csv(out + "/tissue_tongue.csv");
+    }, out + "/tissue_tongue.csv");
   }
   return 0;
 }

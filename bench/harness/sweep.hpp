@@ -42,8 +42,10 @@ class Sweep {
   Sweep(std::string name, std::vector<Knob> knobs, std::string error_unit)
       : name_(std::move(name)), knobs_(std::move(knobs)), error_unit_(std::move(error_unit)) {}
 
-  // Calls `point` for every knob combination (first knob varies slowest) and prints one line each.
-  void run(const std::function<PointResult(const Config&)>& point) {
+  // Calls `point` for every knob combination (first knob varies slowest) and prints one line each;
+  // with a non-empty `csv_path` the CSV is rewritten after every point, so a long sweep that is
+  // interrupted keeps what it measured.
+  void run(const std::function<PointResult(const Config&)>& point, const std::string& csv_path = "") {
     std::vector<std::size_t> idx(knobs_.size(), 0);
     for (;;) {
       Config c;
@@ -56,6 +58,7 @@ class Sweep {
       for (const auto& [key, v] : r.extra) std::printf("  %s %.4g", key.c_str(), v);
       std::printf("\n");
       std::fflush(stdout);
+      if (!csv_path.empty()) write_csv(csv_path);
       std::size_t k = knobs_.size();
       while (k > 0) {
         --k;
