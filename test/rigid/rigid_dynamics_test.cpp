@@ -52,6 +52,24 @@ TEST(FreeBody, FallsOnTheParabola) {
   }
 }
 
+TEST(FreeBody, ExternalWrenchAcceleratesByNewton) {
+  JawModel m = one_body();
+  m.gravity_m_per_s2.setZero();
+  for (Solver s : kAll) {
+    SimOptions o;
+    o.solver = s;
+    JawSimulator sim(m, o);
+    sim.set_external_wrench(1, Eigen::Vector3d(0.4, 0, 0), Eigen::Vector3d(0, 0, 1e-4));
+    for (int i = 0; i < 100; ++i) sim.step(1e-3);
+    const BodyState& b = sim.state().bodies[1];
+    EXPECT_NEAR(b.velocity_m_per_s.x(), 0.4 / 0.2 * 0.1, 1e-5) << solver_name(s);  // F t / m
+    const double Izz = m.bodies[1].principal_inertia_kg_m2.z();
+    EXPECT_NEAR(b.angular_velocity_rad_per_s.z(), 1e-4 / Izz * 0.1, 1e-3 * 1e-4 / Izz * 0.1) << solver_name(s);
+  }
+  JawSimulator sim(m);
+  EXPECT_THROW(sim.set_external_wrench(0, Eigen::Vector3d::UnitX(), Eigen::Vector3d::Zero()), Error);
+}
+
 TEST(FreeBody, TorqueFreeSpinConservesAngularMomentum) {
   JawModel m = one_body();
   m.gravity_m_per_s2.setZero();

@@ -706,6 +706,7 @@ JawSimulator::JawSimulator(const JawModel& model, SimOptions options)
   forces_N_ = lengths_m_ = Eigen::VectorXd::Zero(passive_scale_.size());
   strand_forces_N_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model_.strands.size()));
   reactions_.resize(model_.planes.size() + model_.hinges.size());
+  external_.resize(model_.bodies.size());
   state_.activations = Eigen::VectorXd::Zero(passive_scale_.size());
   for (const Body& b : model_.bodies) {
     const Eigen::Isometry3d head = b.follows_head ? T_world_skull_ : Eigen::Isometry3d::Identity();
@@ -736,6 +737,16 @@ void JawSimulator::set_passive_scale(const std::string& name, double scale) {
     throw Error("passive scale must be ≥ 0", c);
   }
   for (int m : excitations_.resolve(name)) passive_scale_[m] = scale;
+}
+
+void JawSimulator::set_external_wrench(int body, const Eigen::Vector3d& force_N, const Eigen::Vector3d& torque_Nm) {
+  ErrorContext c;
+  c.field = "external_wrench";
+  c.element = body;
+  if (body < 0 || body >= static_cast<int>(model_.bodies.size()) || model_.bodies[body].fixed)
+    throw Error("not a dynamic body index", c);
+  if (!force_N.allFinite() || !torque_Nm.allFinite()) throw Error("wrench must be finite", c);
+  external_[body] = {force_N, torque_Nm};
 }
 
 void JawSimulator::set_state(const JawState& state) {
@@ -821,8 +832,9 @@ double JawSimulator::mechanical_energy_J() const {
 
 void JawSimulator::force_elements(const JawState& s, std::vector<Eigen::Vector3d>& force_N,
                                   std::vector<Eigen::Vector3d>& torque_Nm) {
-  force_N.assign(model_.bodies.size(), Eigen::Vector3d::Zero());
-  torque_Nm.assign(model_.bodies.size(), Eigen::Vector3d::Zero());
+  force_N.resize(model_.bodies.size());
+  torque_Nm.resize(model_.bodies.size());
+  for (std::size_t i = 0; i < external_.size(); ++i) force_N[i] = external_[i].force_N, torque_Nm[i] = external_[i].torque_Nm;
   // Force f at attachment a: f on the body, (a − p) × f about its COM; nothing for ground bodies.
   auto apply = [&](const Attachment& a, const Eigen::Vector3d& at, const Eigen::Vector3d& f) {
     if (model_.bodies[a.body].fixed) return;

@@ -75,6 +75,9 @@ class JawSimulator {
   muscle::Excitations& excitations() { return excitations_; }
   // Passive-tension scale s_p for a muscle/pair/group (the wide-gape task reduces the closers').
   void set_passive_scale(const std::string& name, double scale);
+  // External force (world frame, at the COM) and torque on a dynamic body, e.g. a food bolus or the
+  // tongue's reaction; held until changed. Throws tessera::Error for a ground body or non-finite input.
+  void set_external_wrench(int body, const Eigen::Vector3d& force_N, const Eigen::Vector3d& torque_Nm);
 
   // Advances by dt_s (> 0). Throws tessera::Error if the state becomes non-finite.
   void step(double dt_s);
@@ -106,8 +109,8 @@ class JawSimulator {
   // Kinetic + gravitational + strand energy (muscle work is not stored energy).
   double mechanical_energy_J() const;
 
-  // Generalised forces of muscles and strands on every body at `state` (world force and torque about the
-  // COM); updates the reported muscle forces/lengths. Used by both integrators.
+  // Generalised forces of muscles, strands and external wrenches on every body at `state` (world force
+  // and torque about the COM); updates the reported muscle forces/lengths. Used by every integrator.
   void force_elements(const JawState& state, std::vector<Eigen::Vector3d>& force_N,
                       std::vector<Eigen::Vector3d>& torque_Nm);
 
@@ -124,6 +127,7 @@ class JawSimulator {
   std::vector<Eigen::Isometry3d> T_world_ground_;  // per body, for ground bodies
   JawState state_;
   Eigen::VectorXd forces_N_, lengths_m_, strand_forces_N_;
+  std::vector<Wrench> external_;  // per body, world frame, torque about the COM
   std::vector<Wrench> reactions_;
   int degenerate_ = 0;
   std::unique_ptr<Backend> backend_;
