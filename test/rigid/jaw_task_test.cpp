@@ -268,6 +268,20 @@ TEST(ImplicitEuler, IncisorErrorFallsWithTheStep) {
   EXPECT_NEAR(err[3] / err[2], 0.5, 0.15) << "first order between 2 and 1 ms";
 }
 
+TEST(JawSimulator, LinkFramesStartAtTheUrdfPosesAndTurnWithTheHead) {
+  JawSimulator upright(model());
+  EXPECT_TRUE(upright.T_world_link(model().body("mandible")).isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+  EXPECT_LT((upright.T_world_link(model().body("cricoid")).translation() - Eigen::Vector3d(0, 0.004, -0.128)).norm(), 1e-12);
+  SimOptions o;
+  o.head_rotation_rad = 15.0 * M_PI / 180.0;
+  JawSimulator back(model(), o);
+  const Eigen::Isometry3d skull_mandible =
+      back.T_world_link(model().body("skull")).inverse() * back.T_world_link(model().body("mandible"));
+  EXPECT_TRUE(skull_mandible.isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+  EXPECT_NEAR(Eigen::AngleAxisd(back.T_world_link(model().body("skull")).linear()).angle(), o.head_rotation_rad, 1e-12);
+  EXPECT_TRUE(back.T_world_link(model().body("sternum")).isApprox(Eigen::Isometry3d::Identity(), 1e-12));
+}
+
 TEST(JawTasks, BadTaskFilesNameTheKey) {
   const std::string path = ::testing::TempDir() + "bad_task.yaml";
   std::ofstream(path) << "task: x\nduration_s: 1\ndt_s: 0.001\nexcitation:\n  closers: [0, 0.5, 0.1]\n";

@@ -85,6 +85,7 @@ JawModel load_jaw_model(const std::filesystem::path& urdf_file, const std::files
     const std::string field = "link " + link->name;
     Body b;
     b.name = link->name;
+    b.T_skull_link = T_skull_link.at(link->name);
     if (joint->type == urdf::Joint::FIXED && link->getParent() == root) {
       b.fixed = true;
       model.bodies.push_back(b);

@@ -771,6 +771,12 @@ Eigen::Isometry3d JawSimulator::T_world_body(int body) const {
   return T;
 }
 
+Eigen::Isometry3d JawSimulator::T_world_link(int body) const {
+  const Body& b = model_.bodies.at(static_cast<std::size_t>(body));
+  if (b.fixed) return T_world_ground_[body] * b.T_skull_link;
+  return T_world_body(body) * b.T_skull_body.inverse() * b.T_skull_link;
+}
+
 namespace {
 Eigen::Vector3d point_of(const JawState& s, const Attachment& a) {
   const BodyState& b = s.bodies[a.body];

@@ -27,6 +27,7 @@ struct Body {
   double mass_kg = 0.0;
   Eigen::Vector3d principal_inertia_kg_m2 = Eigen::Vector3d::Zero();
   Eigen::Isometry3d T_skull_body = Eigen::Isometry3d::Identity();  // reference pose (COM principal frame)
+  Eigen::Isometry3d T_skull_link = Eigen::Isometry3d::Identity();  // reference pose of the URDF link frame
   double linear_damping_per_s = 0.0;   // c_t / m
   double angular_damping_per_s = 0.0;  // c_r / I (isotropic rate)
 };

@@ -89,7 +89,8 @@ class JawSimulator {
   double time_s() const { return state_.time_s; }
 
   Eigen::Isometry3d T_world_skull() const { return T_world_skull_; }
-  Eigen::Isometry3d T_world_body(int body) const;
+  Eigen::Isometry3d T_world_body(int body) const;  // COM principal frame (ground bodies: their pose)
+  Eigen::Isometry3d T_world_link(int body) const;  // the URDF link frame, for tf (skull → mandible, …)
   Eigen::Vector3d point_world(const Attachment& a) const;
   Eigen::Vector3d velocity_world(const Attachment& a) const;
   Eigen::Vector3d lower_incisor_skull_m() const;  // lower mid-incisor in the skull frame S
