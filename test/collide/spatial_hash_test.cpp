@@ -1,0 +1,311 @@
+#include "tessera/collide/spatial_hash.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "tessera/common/error.hpp"
+#include "tessera/mesh/generate.hpp"
+
+namespace tessera::collide {
+namespace {
+
+using Objects = std::vector<const CollisionTopology*>;
+using Positions = std::vector<const Eigen::Matrix3Xd*>;
+
+bool same(const VertexTetContact& a, const VertexTetContact& b) {
+  return a.vertex_object == b.vertex_object && a.vertex == b.vertex && a.tet_object == b.tet_object &&
+         a.tet == b.tet && a.barycentric == b.barycentric && a.depth_m == b.depth_m && a.direction == b.direction;
+}
+
+void expect_same_contacts(const std::vector<VertexTetContact>& a, const std::vector<VertexTetContact>& b,
+                          const std::string& where) {
+  ASSERT_EQ(a.size(), b.size()) << where;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    ASSERT_TRUE(same(a[i], b[i])) << where << ": contact " << i << " vertex " << a[i].vertex << "/" << b[i].vertex
+                                  << " tet " << a[i].tet << "/" << b[i].tet;
+}
+
+int count_vertex(const std::vector<VertexTetContact>& c, int object, int vertex) {
+  int n = 0;
+  for (const VertexTetContact& x : c) n += x.vertex_object == object && x.vertex == vertex;
+  return n;
+}
+
+TEST(Barycentric, CentroidCornerFaceAndOutside) {
+  const Eigen::Vector3d x0(0, 0, 0), x1(1, 0, 0), x2(0, 1, 0), x3(0, 0, 1);
+  Eigen::Vector4d l;
+  ASSERT_TRUE(barycentric_coordinates(x0, x1, x2, x3, (x0 + x1 + x2 + x3) / 4, 1e-9, &l));
+  EXPECT_NEAR((l - Eigen::Vector4d::Constant(0.25)).norm(), 0.0, 1e-15);
+  ASSERT_TRUE(barycentric_coordinates(x0, x1, x2, x3, x2, 1e-9, &l));
+  EXPECT_EQ(l, Eigen::Vector4d(0, 0, 1, 0));
+  ASSERT_TRUE(barycentric_coordinates(x0, x1, x2, x3, {0.25, 0.25, 0.0}, 1e-9, &l));   // on face 3
+  EXPECT_EQ(l[3], 0.0);
+  ASSERT_TRUE(barycentric_coordinates(x0, x1, x2, x3, {0.5, 0.5, 0.5}, 1e-9, &l));
+  EXPECT_NEAR(l[0], -0.5, 1e-15);
+  // Coplanar corners and a sliver below the volume ratio are rejected, λ untouched, no NaN.
+  l.setConstant(7.0);
+  EXPECT_FALSE(barycentric_coordinates(x0, x1, x2, {0.3, 0.3, 0.0}, {0.1, 0.1, 0}, 1e-9, &l));
+  EXPECT_FALSE(barycentric_coordinates(x0, x1, x2, {0.3, 0.3, 1e-10}, {0.1, 0.1, 0}, 1e-9, &l));
+  EXPECT_FALSE(barycentric_coordinates(x0, x0, x2, x3, {0.1, 0.1, 0}, 1e-9, &l));
+  EXPECT_EQ(l, Eigen::Vector4d::Constant(7.0));
+}
+
+TEST(CollisionTopology, BoundaryOfABoxAndBadTets) {
+  const mesh::TetMesh box = mesh::make_box({0, 0, 0}, {1, 1, 1}, 2, 2, 2);
+  const CollisionTopology topo = make_collision_topology(box.tets, box.num_nodes());
+  EXPECT_EQ(topo.boundary_triangles.cols(), 6 * 2 * 2 * 2);   // 6 faces × 4 squares × 2 triangles
+  EXPECT_EQ(topo.tet_boundary_begin.back(), topo.boundary_triangles.cols());
+  Eigen::Matrix4Xi bad = box.tets;
+  bad(2, 5) = box.num_nodes();
+  try {
+    make_collision_topology(bad, box.num_nodes());
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().element, 5);
+    EXPECT_EQ(e.context().field, "tets");
+  }
+  bad = box.tets;
+  bad(3, 9) = bad(0, 9);
+  EXPECT_THROW(make_collision_topology(bad, box.num_nodes()), Error);
+}
+
+TEST(SpatialHash, NonFinitePositionIsAnErrorNamingTheNode) {
+  const mesh::TetMesh box = mesh::make_box({0, 0, 0}, {1, 1, 1}, 1, 1, 1);
+  const CollisionTopology topo = make_collision_topology(box.tets, box.num_nodes());
+  Eigen::Matrix3Xd x = box.positions_m;
+  x(1, 6) = std::nan("");
+  SpatialHash hash;
+  std::vector<VertexTetContact> c;
+  try {
+    hash.detect({&topo}, {&x}, &c);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().element, 6);
+    EXPECT_EQ(e.context().field, "collision object 0");
+  }
+  const Eigen::Matrix3Xd short_x = box.positions_m.leftCols(3);
+  EXPECT_THROW(hash.detect({&topo}, {&short_x}, &c), Error);
+  EXPECT_THROW(SpatialHash(SpatialHashModel{-1.0, 0, 1e-12, 1e-9, 0}), Error);
+}
+
+TEST(SpatialHash, DepthAndDirectionUnderABoundaryFace) {
+  const mesh::TetMesh box = mesh::make_box({0, 0, 0}, {1, 1, 1}, 4, 4, 4);
+  const CollisionTopology tissue = make_collision_topology(box.tets, box.num_nodes());
+  // A rigid tool as a point set (no tets): one point 0.1 below the top face, one 0.05 inside the
+  // x = 0 face but deeper in z, one outside.
+  const CollisionTopology tool = make_collision_topology(Eigen::Matrix4Xi(4, 0), 3);
+  Eigen::Matrix3Xd tool_x(3, 3);
+  tool_x << 0.41, 0.05, 1.3,   //
+      0.37, 0.43, 0.5,          //
+      0.9, 0.37, 0.5;
+  SpatialHash hash;
+  std::vector<VertexTetContact> c;
+  hash.detect({&tissue, &tool}, {&box.positions_m, &tool_x}, &c);
+  ASSERT_EQ(count_vertex(c, 1, 0), 1);
+  ASSERT_EQ(count_vertex(c, 1, 1), 1);
+  EXPECT_EQ(count_vertex(c, 1, 2), 0);
+  EXPECT_EQ(c.size(), 2u);   // the conforming box has no self contacts
+  for (const VertexTetContact& k : c) {
+    if (k.vertex == 0) {
+      EXPECT_NEAR(k.depth_m, 0.1, 1e-12);
+      EXPECT_NEAR((k.direction - Eigen::Vector3d::UnitZ()).norm(), 0.0, 1e-12);
+    } else {
+      // (0.05, 0.43, 0.37) is in a tet of the x = 0 layer: nearest boundary plane is x = 0.
+      EXPECT_NEAR(k.depth_m, 0.05, 1e-12);
+      EXPECT_NEAR((k.direction + Eigen::Vector3d::UnitX()).norm(), 0.0, 1e-12);
+    }
+    EXPECT_NEAR(k.barycentric.sum(), 1.0, 1e-12);
+  }
+  // A point in an interior tet (no boundary faces): the closest boundary point gives the depth.
+  Eigen::Matrix3Xd deep(3, 1);
+  deep << 0.52, 0.45, 0.3;
+  const CollisionTopology probe = make_collision_topology(Eigen::Matrix4Xi(4, 0), 1);
+  hash.detect({&tissue, &probe}, {&box.positions_m, &deep}, &c);
+  ASSERT_GE(c.size(), 1u);
+  EXPECT_NEAR(c[0].depth_m, 0.3, 1e-12);
+  EXPECT_NEAR((c[0].direction + Eigen::Vector3d::UnitZ()).norm(), 0.0, 1e-12);
+}
+
+// 10⁴ random two- and three-object scenes of small jittered boxes with planted hard cases, random
+// cell sizes (0.25–4× the edge length, the framework spec's range) and table sizes (down to 7
+// buckets, so most buckets mix cells): the hashed contact list equals the brute-force one exactly,
+// and the planted cases come out as constructed. (Scenes this small run serially; thread-count
+// invariance is checked on the uterus below.)
+TEST(SpatialHash, EqualsBruteForceOnTenThousandRandomScenes) {
+  std::mt19937 rng(20260101);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
+  long total_contacts = 0, planted_inside = 0, planted_outside = 0, degenerate_skipped = 0;
+  for (int scene = 0; scene < 10000; ++scene) {
+    const int nx = 1 + scene % 2;
+    mesh::TetMesh a = mesh::make_box({0, 0, 0}, {1, 1, 1}, nx, 1, 1, scene % 3 ? mesh::HexSplit::kSix
+                                                                                 : mesh::HexSplit::kFive);
+    mesh::TetMesh b = mesh::make_box({0, 0, 0}, {1, 1, 1}, 1, 1 + (scene / 2) % 2, 1);
+    for (int i = 0; i < a.num_nodes(); ++i) a.positions_m.col(i) += 0.15 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+                                  .toRotationMatrix();
+    const Eigen::Vector3d shift(0.8 * u(rng), 0.8 * u(rng), 0.8 * u(rng));
+    for (int i = 0; i < b.num_nodes(); ++i)
+      b.positions_m.col(i) = R * (b.positions_m.col(i) + 0.1 * Eigen::Vector3d(u(rng), u(rng), u(rng))) + shift;
+
+    // Planted cases on object b's vertices, against tet 0 of object a (x0..x3).
+    const Eigen::Vector3d x0 = a.positions_m.col(a.tets(0, 0)), x1 = a.positions_m.col(a.tets(1, 0)),
+                          x2 = a.positions_m.col(a.tets(2, 0)), x3 = a.positions_m.col(a.tets(3, 0));
+    const Eigen::Vector3d n = (x2 - x1).cross(x3 - x1).normalized();   // face 0 (x1 x2 x3), either side
+    const Eigen::Vector3d on_face = (x1 + x2 + x3) / 3.0;
+    const double side = (x0 - x1).dot(n) > 0 ? 1.0 : -1.0;              // +: towards x0 (inside)
+    const double h = 1e-7 * (x1 - x0).norm();
+    const int kind = scene % 6;
+    int planted = -1;
+    bool planted_in = false;
+    switch (kind) {
+      case 0:  // exactly a corner of tet 0
+        b.positions_m.col(0) = x2;
+        break;
+      case 1:  // exactly a face centroid (λ0 = 0 up to rounding, inside the tolerance)
+        b.positions_m.col(0) = on_face;
+        break;
+      case 2:  // just inside face 0, away from every other face
+        b.positions_m.col(0) = on_face + side * h * n, planted = 0, planted_in = true;
+        break;
+      case 3:  // just outside face 0 (the neighbour across it, if any, may hold it: checked below)
+        b.positions_m.col(0) = on_face - side * h * n, planted = 0, planted_in = false;
+        break;
+      case 4:  // b's first tet shares a face with a's tet 0: same corners on that face
+        b.positions_m.col(b.tets(1, 0)) = x1, b.positions_m.col(b.tets(2, 0)) = x2,
+        b.positions_m.col(b.tets(3, 0)) = x3;
+        break;
+      case 5:  // a degenerate (flat) tet in a: corner 3 of tet 0 moved onto the plane of 0, 1, 2
+        a.positions_m.col(a.tets(3, 0)) = (x0 + x1 + x2) / 3.0;
+        b.positions_m.col(0) = (x0 + x1 + x2) / 3.0 + 1e-3 * (x0 - x1);
+        break;
+    }
+    const CollisionTopology ta = make_collision_topology(a.tets, a.num_nodes());
+    const CollisionTopology tb = make_collision_topology(b.tets, b.num_nodes(), scene % 4 != 0);
+    Objects objects{&ta, &tb};
+    Positions positions{&a.positions_m, &b.positions_m};
+    Eigen::Matrix3Xd points;
+    CollisionTopology tp;
+    if (scene % 5 == 0) {   // a third object: a rigid point set
+      points.resize(3, 8);
+      for (int i = 0; i < 8; ++i) points.col(i) = Eigen::Vector3d(u(rng), u(rng), u(rng)) + Eigen::Vector3d(0.5, 0.5, 0.5);
+      tp = make_collision_topology(Eigen::Matrix4Xi(4, 0), 8);
+      objects.push_back(&tp);
+      positions.push_back(&points);
+    }
+    SpatialHashModel model;
+    model.cell_size_m = std::pow(4.0, -1.0 + 2.0 * u01(rng)) * 0.6;   // 0.25× … 4× the edge length
+    model.table_size = scene % 7 == 0 ? 7 : next_prime(1 + static_cast<int>(500 * u01(rng)));
+    SpatialHash hash(model);
+    std::vector<VertexTetContact> hashed, brute;
+    hash.detect(objects, positions, &hashed);
+    SpatialHash::detect_brute_force(model, objects, positions, &brute);
+    expect_same_contacts(hashed, brute, "scene " + std::to_string(scene));
+    total_contacts += hashed.size();
+    for (const VertexTetContact& c : hashed) {
+      ASSERT_TRUE(c.barycentric.allFinite() && std::isfinite(c.depth_m) && c.direction.allFinite());
+      ASSERT_GE(c.depth_m, 0.0);
+      ASSERT_GE(c.barycentric.minCoeff(), -model.barycentric_tolerance);
+    }
+    auto hit_tet0 = [&](int v) {
+      for (const VertexTetContact& c : hashed)
+        if (c.vertex_object == 1 && c.vertex == v && c.tet_object == 0 && c.tet == 0) return true;
+      return false;
+    };
+    if (kind == 0 || kind == 1) {
+      ASSERT_TRUE(hit_tet0(0)) << "scene " << scene;
+    }
+    if (planted == 0 && planted_in) {
+      ASSERT_TRUE(hit_tet0(0)) << "scene " << scene;
+      ++planted_inside;
+    }
+    if (planted == 0 && !planted_in) {
+      ASSERT_FALSE(hit_tet0(0)) << "scene " << scene;
+      ++planted_outside;
+    }
+    if (kind == 4) {
+      for (int k = 1; k < 4; ++k) {
+        ASSERT_TRUE(hit_tet0(b.tets(k, 0))) << "scene " << scene;   // on its face
+      }
+    }
+    if (kind == 5) {
+      ASSERT_FALSE(hit_tet0(0)) << "scene " << scene;
+      ++degenerate_skipped;
+    }
+  }
+  EXPECT_GT(total_contacts, 10000);   // the scenes do overlap
+  EXPECT_GT(planted_inside, 1500);
+  EXPECT_GT(planted_outside, 1500);
+  EXPECT_GT(degenerate_skipped, 1500);
+}
+
+// The uterine wall with a polyp whose base sits in it: no self contacts in the conforming wall, the
+// polyp's rim nodes inside the wall, and the same list for any table size and thread count.
+TEST(SpatialHash, UterusAndPolypInvariantToTableSizeAndThreads) {
+  const mesh::UterusSpec spec;
+  const mesh::TetMesh wall = mesh::make_uterus(spec);
+  const mesh::UterusProfile profile(spec);
+  const mesh::WallPoint at = profile.inner_wall(0.7, 0.5);
+  mesh::PolypSpec ps;
+  ps.base_center_m = at.position_m - 0.001 * at.normal;   // base pushed 1 mm into the wall
+  ps.axis = at.normal;
+  const mesh::TetMesh polyp = mesh::make_polyp(ps);
+  const CollisionTopology tw = make_collision_topology(wall.tets, wall.num_nodes());
+  const CollisionTopology tp = make_collision_topology(polyp.tets, polyp.num_nodes());
+  const Objects objects{&tw, &tp};
+  const Positions positions{&wall.positions_m, &polyp.positions_m};
+  std::vector<VertexTetContact> reference;
+  SpatialHash::detect_brute_force(SpatialHashModel{}, objects, positions, &reference);
+  ASSERT_GT(reference.size(), 5u);
+  for (const VertexTetContact& c : reference) {
+    EXPECT_NE(c.vertex_object, c.tet_object);   // no self contacts
+    if (c.vertex_object == 1) {
+      EXPECT_LT(c.depth_m, 0.002);   // 1 mm push + rim sag r²/(2ρ) ≈ 0.3 mm + plane estimate
+    }
+  }
+  for (const int table : {0, 101, 100003})
+    for (const int threads : {1, 2}) {
+      for (const double cell_scale : {0.0, 0.25, 4.0}) {
+        SpatialHashModel m;
+        m.table_size = table;
+        m.num_threads = threads;
+        m.cell_size_m = cell_scale * 0.005;
+        SpatialHash hash(m);
+        std::vector<VertexTetContact> c;
+        hash.detect(objects, positions, &c);
+        hash.detect(objects, positions, &c);   // reuse of the table between steps
+        expect_same_contacts(c, reference, "table " + std::to_string(table) + " threads " + std::to_string(threads));
+      }
+    }
+}
+
+// Self-collision: one object made of two overlapping boxes (not connected) finds each box's nodes
+// inside the other; with self_collision off it finds none.
+TEST(SpatialHash, SelfCollisionOfOneObject) {
+  const mesh::TetMesh box = mesh::make_box({0, 0, 0}, {1, 1, 1}, 2, 2, 2);
+  const int n = box.num_nodes();
+  Eigen::Matrix3Xd x(3, 2 * n);
+  x << box.positions_m, (box.positions_m.array() + 0.3).matrix();
+  Eigen::Matrix4Xi tets(4, 2 * box.num_tets());
+  tets << box.tets, (box.tets.array() + n).matrix();
+  std::vector<VertexTetContact> c;
+  SpatialHash hash;
+  const CollisionTopology self = make_collision_topology(tets, 2 * n, true);
+  hash.detect({&self}, {&x}, &c);
+  // Nodes of box 2 strictly inside box 1: grid coordinates 0.3 + {0, .5, 1} < 1 on every axis → 2³.
+  std::vector<char> hit(2 * n, 0);
+  for (const VertexTetContact& k : c) hit[k.vertex] = 1;
+  int hits_second = 0, hits_first = 0;
+  for (int i = 0; i < n; ++i) hits_first += hit[i], hits_second += hit[n + i];
+  EXPECT_EQ(hits_second, 8);
+  EXPECT_EQ(hits_first, 8);   // box 1's nodes with coordinates in {0.5, 1}³ lie in box 2
+  const CollisionTopology no_self = make_collision_topology(tets, 2 * n, false);
+  SpatialHash hash2;
+  hash2.detect({&no_self}, {&x}, &c);
+  EXPECT_TRUE(c.empty());
+}
+
+}  // namespace
+}  // namespace tessera::collide
