@@ -57,6 +57,17 @@ TEST(FemDynamics, DampedImplicitEulerSettlesOnTheStaticSolution) {
   }
 }
 
+TEST(FemDynamics, SupportReactionsCarryTheWeightAtRest) {
+  const mesh::TetMesh box = demo_box();
+  FemSpec s = block_spec(MaterialLaw::kCorotational);
+  s.fixed_nodes = bottom(box);
+  FemBody body = make_body(box, s);
+  for (int k = 0; k < 400; ++k) body.step(0.01);
+  const Eigen::Vector3d support = body.state().reaction_force_N.rowwise().sum();
+  const Eigen::Vector3d weight = body.model().gravity_force_N.rowwise().sum();
+  EXPECT_LT((support + weight).norm(), 1e-6 * weight.norm());
+}
+
 TEST(FemDynamics, IterativeSolversMatchTheDirectSolver) {
   const mesh::TetMesh box = demo_box();
   FemSpec s = block_spec(MaterialLaw::kCorotational);

@@ -1,7 +1,6 @@
 #include "tessera/tissue/fem_body.hpp"
 
 #include <Eigen/Dense>
-#include <omp.h>
 
 #include <cmath>
 #include <limits>
@@ -90,8 +89,7 @@ struct FemBody::Work {
   solve::LinearSolver solver;
   FemEvaluation ev;
   solve::SparseMatrix K, K0, Kf, S, A;  // full stiffness, start-of-step stiffness, fibres, full system, reduced
-  Eigen::Matrix3Xd f_el, f_m;
-  Vec rhs, dy, guess, tmp;
+  Vec rhs, guess;
   explicit Work(const solve::SolverOptions& o) : solver(o) {}
 };
 
@@ -127,6 +125,7 @@ void FemBody::reset() {
   state_.fixed_target_m = model_.rest_positions_m;
   state_.activation_N = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model_.muscle_names.size()));
   state_.time_s = 0.0;
+  state_.reaction_force_N = Eigen::Matrix3Xd::Zero(3, n);
 }
 
 void FemBody::set_external_forces(const Eigen::Matrix3Xd& force_N) {
@@ -400,6 +399,11 @@ StepReport FemBody::step(double dt_s) {
     for (int jf = 0; jf < nf; ++jf) dy_full(red.free_dofs[jf]) = w.guess(jf);
     if (k == 0) dy_full += yc;
     y += dy_full;
+    // Constraint force on the Dirichlet DOFs: their rows of the linearised system, (S Δy + g)_c / h
+    // (spec tongue §2.8); the body's reaction on whatever holds it is the negative.
+    Eigen::Matrix3Xd r(3, n);
+    flat(r) = (w.S * flat(dy_full) + flat(g)) / h;
+    for (int d = 0; d < 3 * n; ++d) state_.reaction_force_N(d) = m.fixed_dof[d] ? r(d) : 0.0;
   }
   state_.positions_m = x0 + h * y;
   state_.velocities_m_s = y;

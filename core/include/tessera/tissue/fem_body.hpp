@@ -37,6 +37,9 @@ struct FemState {
   Eigen::Matrix3Xd fixed_target_m;  // where Dirichlet nodes go at the next step (rest by default)
   Eigen::VectorXd activation_N;     // per muscle, ≥ 0
   double time_s = 0.0;
+  // Force the Dirichlet supports applied to each fixed DOF over the last implicit step [N] (zero on
+  // free DOFs); the body's reaction on a rigid attachment (jaw, hyoid) is its negative.
+  Eigen::Matrix3Xd reaction_force_N;
 };
 
 // Forces and stiffness of the elastic part (and fibres) at a configuration, for tests and solvers.
