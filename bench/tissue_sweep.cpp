@@ -95,9 +95,7 @@ int main(int argc, char** argv) {
     bench::PointResult r;
     // The tolerance knob only matters for CG; the direct solver is run once.
     if (c.at("solver") == "ldlt" && c.at("tolerance") != knobs.back().values.front()) {
-      r.stable = false;
-      r.cost_ms = r.error = std::nan("");
-      r.extra["skipped"] = 1;
+      r.skip = true;
       return r;
     }
     const Beam b = beam(std::stoi(c.at("cells")));

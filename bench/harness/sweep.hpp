@@ -32,6 +32,7 @@ struct PointResult {
   double cost_ms = 0.0;  // cost of one step (or solve) [ms]
   double error = 0.0;    // error against the reference, in `error_unit`
   bool stable = true;    // false: the run blew up or stopped with an Error (cost/error then NaN)
+  bool skip = false;     // true: this combination is meaningless (e.g. a tolerance for a direct solver)
   std::map<std::string, double> extra;  // more columns (iterations, real-time factor, ...)
 };
 
@@ -51,6 +52,10 @@ class Sweep {
       Config c;
       for (std::size_t k = 0; k < knobs_.size(); ++k) c[knobs_[k].name] = knobs_[k].values[idx[k]];
       PointResult r = point(c);
+      if (r.skip) {
+        if (!advance(idx)) return;
+        continue;
+      }
       rows_.push_back({c, r});
       std::printf("%s:", name_.c_str());
       for (const auto& k : knobs_) std::printf(" %s=%s", k.name.c_str(), c[k.name].c_str());
@@ -59,14 +64,7 @@ class Sweep {
       std::printf("\n");
       std::fflush(stdout);
       if (!csv_path.empty()) write_csv(csv_path);
-      std::size_t k = knobs_.size();
-      while (k > 0) {
-        --k;
-        if (++idx[k] < knobs_[k].values.size()) break;
-        idx[k] = 0;
-        if (k == 0) return;
-      }
-      if (knobs_.empty()) return;
+      if (!advance(idx)) return;
     }
   }
 
@@ -97,6 +95,15 @@ class Sweep {
   }
 
  private:
+  // Next knob combination (last knob fastest); false after the last one.
+  bool advance(std::vector<std::size_t>& idx) const {
+    for (std::size_t k = knobs_.size(); k > 0; --k) {
+      if (++idx[k - 1] < knobs_[k - 1].values.size()) return true;
+      idx[k - 1] = 0;
+    }
+    return false;
+  }
+
   std::string name_;
   std::vector<Knob> knobs_;
   std::string error_unit_;
