@@ -2,7 +2,11 @@
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
+#include <filesystem>
+
 #include "tessera/common/error.hpp"
+#include "tessera/mesh/generate.hpp"
+#include "tessera/mesh/io.hpp"
 #include "tessera/tissue/factory.hpp"
 #include "tessera/tissue/fem_body.hpp"
 
@@ -31,6 +35,20 @@ TEST(TissueFactory, BuildsEveryTypeFromASceneBlock) {
   EXPECT_NO_THROW(make_tissue("neo_hookean_fem", block(kDemo)));
   EXPECT_NO_THROW(make_tissue("yeoh_fem", block("{box: {size_m: [0.04, 0.04, 0.02], cells: [2, 2, 1]}, c1_Pa: 1152,"
                                                 " c2_Pa: 540, poisson_ratio: 0.49, element_order: 2}")));
+}
+
+TEST(TissueFactory, ReadsTheMeshFileRelativeToTheScene) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "tessera_tissue_factory_test";
+  std::filesystem::create_directories(dir);
+  const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.02, 0.02, 0.01), 2, 2, 1);
+  mesh::write_tet_mesh(dir / "block.msh", box);
+  const scene::Params p(YAML::Load("{mesh: block.msh, young_modulus_Pa: 5000, poisson_ratio: 0.45, fixed_below_z_m: 0}"),
+                        dir / "scene.yaml", "components.tissue");
+  auto body = make_tissue("corotational_fem", p);
+  EXPECT_EQ(body->positions_m().cols(), box.num_nodes());
+  EXPECT_EQ(body->rest_mesh().num_tets(), box.num_tets());
+  EXPECT_EQ(body->surface_triangles().cols(), 2 * (2 * 2 * 2 + 2 * 2 + 2 * 2));  // 2 triangles per boundary quad
+  std::filesystem::remove_all(dir);
 }
 
 TEST(TissueFactory, RejectsUnknownKeysBadRangesAndUnknownTypes) {
