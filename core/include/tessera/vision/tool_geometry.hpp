@@ -45,8 +45,9 @@ VanishingPointEstimate tip_by_vanishing_point(const ShaftFeatures& f, const Tool
 // Method B (spec 4.2): tip_m is the cylinder-exact form (B3) t_k = r / (n̂_k·û), |CP| = (t1 + t2)/2,
 // with n̂_k the unit silhouette-plane normals Kᵀl_k oriented towards the axis; tip_angle_m the
 // exact-angle form (B1) |CP| = (D/2)/tan(α_w/2), tip_similar_m the paper's Eq. (2) CP = (D/w) CP′.
-// B1/B2 assume the shaft perpendicular to the viewing ray and shrink |CP| by about sin ψ (ψ the
-// angle between the ray and the axis); B3 has no such bias. valid is false when w < 1 px.
+// B1/B2 treat the cut through P′ as an isosceles triangle of base D (small-angle in B2); on inclined
+// shafts their bias is 0.1–0.3 % of |CP| (tool_geometry_test), B3 is exact. valid is false when
+// w < 1 px.
 struct WidthEstimate {
   bool valid = false;
   Eigen::Vector3d tip_m = Eigen::Vector3d::Zero();
