@@ -113,7 +113,7 @@ void penetration(const CollisionTopology& topo, const Eigen::Matrix3Xd& x, int t
   if (std::isfinite(best)) return;
   c->depth_m = 0.0;
   c->direction.setZero();
-  for (int f = 0; f < topo.boundary_triangles.cols(); ++f) {
+  auto try_triangle = [&](int f) {
     const Eigen::Vector3d q = closest_on_triangle(p, x.col(topo.boundary_triangles(0, f)),
                                                   x.col(topo.boundary_triangles(1, f)),
                                                   x.col(topo.boundary_triangles(2, f)));
@@ -123,7 +123,14 @@ void penetration(const CollisionTopology& topo, const Eigen::Matrix3Xd& x, int t
       c->depth_m = d;
       c->direction = d > 0 ? Eigen::Vector3d((q - p) / d) : boundary_normal(topo, x, f);
     }
+  };
+  for (int a = 0; a < 4; ++a) {
+    const int node = topo.tets(a, tet);
+    for (int q = topo.node_boundary_begin[node]; q < topo.node_boundary_begin[node + 1]; ++q)
+      try_triangle(topo.node_boundary[q]);
   }
+  if (std::isfinite(best)) return;
+  for (int f = 0; f < topo.boundary_triangles.cols(); ++f) try_triangle(f);
 }
 
 bool uses_node(const CollisionTopology& topo, int tet, int node) {
@@ -220,6 +227,14 @@ CollisionTopology make_collision_topology(const Eigen::Matrix4Xi& tets, int num_
   topo.tet_boundary.resize(boundary.size());
   std::vector<int> fill(topo.tet_boundary_begin.begin(), topo.tet_boundary_begin.end() - 1);
   for (std::size_t b = 0; b < boundary.size(); ++b) topo.tet_boundary[fill[topo.boundary_owner_tet[b]]++] = b;
+  topo.node_boundary_begin.assign(num_nodes + 1, 0);
+  for (std::size_t b = 0; b < boundary.size(); ++b)
+    for (int a = 0; a < 3; ++a) ++topo.node_boundary_begin[topo.boundary_triangles(a, b) + 1];
+  for (int i = 0; i < num_nodes; ++i) topo.node_boundary_begin[i + 1] += topo.node_boundary_begin[i];
+  topo.node_boundary.resize(3 * boundary.size());
+  fill.assign(topo.node_boundary_begin.begin(), topo.node_boundary_begin.end() - 1);
+  for (std::size_t b = 0; b < boundary.size(); ++b)
+    for (int a = 0; a < 3; ++a) topo.node_boundary[fill[topo.boundary_triangles(a, b)]++] = b;
   return topo;
 }
 
@@ -273,10 +288,10 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
   // Pass 1: tet frames (parallel, independent per tet), then table insertion (serial).
   std::vector<TetFrame> frames;
   build_frames(model_, objects, positions_m, &object_tet_offset_, &frames);
-  tet_box_min_.resize(frames.size());
-  tet_box_max_.resize(frames.size());
-  std::vector<std::int64_t> pairs;   // bucket << 32 | global tet, in tet order
-  std::vector<int> last_tet(table_size_, -1);
+  tet_box_.resize(frames.size());
+  std::vector<std::int64_t>& pairs = pairs_;
+  pairs.clear();
+  last_tet_.assign(table_size_, -1);
   for (std::size_t o = 0; o < objects.size(); ++o) {
     const CollisionTopology& topo = *objects[o];
     const Eigen::Matrix3Xd& x = *positions_m[o];
@@ -290,8 +305,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       const double margin = (4.0 * model_.barycentric_tolerance + 1e-6) * (hi - lo).maxCoeff();
       lo.array() -= margin;
       hi.array() += margin;
-      tet_box_min_[g] = lo;
-      tet_box_max_[g] = hi;
+      tet_box_[g] << lo, hi;
       for (int a = 0; a < 3; ++a)
         if (std::abs(lo[a] * inv_l) > kMaxCellIndex || std::abs(hi[a] * inv_l) > kMaxCellIndex)
           throw Error("tet lies too far from the origin for hash cell size " + std::to_string(cell_size_m_) + " m",
@@ -307,8 +321,8 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         for (std::int64_t j = j0; j <= j1; ++j)
           for (std::int64_t k = k0; k <= k1; ++k) {
             const int b = hash_cell(i, j, k, table_size_);
-            if (last_tet[b] == g) continue;   // two cells of this tet share a bucket
-            last_tet[b] = g;
+            if (last_tet_[b] == g) continue;   // two cells of this tet share a bucket
+            last_tet_[b] = g;
             pairs.push_back((static_cast<std::int64_t>(b) << 32) | g);
           }
     }
@@ -344,7 +358,8 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       const int b = hash_cell(cell_index(p.x(), inv_l), cell_index(p.y(), inv_l), cell_index(p.z(), inv_l), table_size_);
       for (int e = bucket_begin_[b]; e < bucket_begin_[b + 1]; ++e) {
         const int g = bucket_entries_[e];
-        if ((p.array() < tet_box_min_[g].array()).any() || (p.array() > tet_box_max_[g].array()).any()) continue;
+        const Eigen::Matrix<double, 3, 2>& box = tet_box_[g];
+        if ((p.array() < box.col(0).array()).any() || (p.array() > box.col(1).array()).any()) continue;
         const int to = tet_object[g], t = g - object_tet_offset_[to];
         if (to == static_cast<int>(o) && (!objects[o]->self_collision || uses_node(*objects[o], t, v))) continue;
         const Eigen::Vector4d lambda = lambda_of(frames[g], p);

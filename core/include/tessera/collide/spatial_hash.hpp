@@ -18,10 +18,12 @@
 // Penetration estimate per contact (the framework paper's fallback of §4.3; Heidelberger et al. 2004's
 // consistent depth is not used): if the host tet owns boundary faces, the depth is the smallest
 // distance from the vertex to those faces' planes and the direction that face's outward normal;
-// otherwise the closest point on the host object's boundary surface gives both.
+// otherwise the closest point on the boundary triangles that touch the host tet's nodes gives both,
+// and if no node of the host tet is on the boundary, the closest point on the whole boundary.
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <vector>
 
 namespace tessera::collide {
@@ -36,6 +38,8 @@ struct CollisionTopology {
   std::vector<int> boundary_opposite;    // node of the owner tet opposite each boundary triangle
   std::vector<int> tet_boundary_begin;   // CSR: boundary triangles of tet t are
   std::vector<int> tet_boundary;         //   tet_boundary[tet_boundary_begin[t] .. [t + 1])
+  std::vector<int> node_boundary_begin;  // CSR: boundary triangles using node i are
+  std::vector<int> node_boundary;        //   node_boundary[node_boundary_begin[i] .. [i + 1])
   bool self_collision = true;            // test this object's vertices against its own tets
 };
 
@@ -96,10 +100,12 @@ class SpatialHash {
   int table_size_ = 0;
   // Table as CSR: bucket b holds entries bucket_begin_[b] .. bucket_begin_[b + 1] of bucket_entries_
   // (global tet ids: object_tet_offset_[o] + t).
+  std::vector<std::int64_t> pairs_;   // (bucket << 32 | global tet) of pass 1, in tet order
+  std::vector<int> last_tet_;         // per bucket: the tet entered last (skips repeat entries)
   std::vector<int> bucket_begin_;
   std::vector<int> bucket_entries_;
   std::vector<int> object_tet_offset_;
-  std::vector<Eigen::Vector3d> tet_box_min_, tet_box_max_;
+  std::vector<Eigen::Matrix<double, 3, 2>> tet_box_;   // inflated bounding box per tet: (min, max)
   std::vector<char> tet_valid_;
   std::vector<std::vector<VertexTetContact>> thread_contacts_;
 };
