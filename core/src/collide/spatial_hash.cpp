@@ -9,6 +9,7 @@
 #include <limits>
 #include <string>
 
+#include "tessera/collide/closest_point.hpp"
 #include "tessera/common/error.hpp"
 #include "tessera/mesh/faces.hpp"
 
@@ -64,29 +65,6 @@ int hash_cell(std::int64_t i, std::int64_t j, std::int64_t k, int n) {
   return static_cast<int>(h % static_cast<std::uint64_t>(n));
 }
 
-// Closest point on triangle (a, b, c) to p (Ericson, "Real-Time Collision Detection", §5.1.5).
-Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                    const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
-  const double denom = va + vb + vc;
-  if (!(std::abs(denom) > 0)) return a;   // zero-area triangle: its first corner
-  return a + ab * (vb / denom) + ac * (vc / denom);
-}
-
 // Outward unit normal of boundary triangle f of `topo` (pointing away from the owner tet's opposite
 // node, so it does not rely on the tet's orientation); zero for a zero-area triangle.
 Eigen::Vector3d boundary_normal(const CollisionTopology& topo, const Eigen::Matrix3Xd& x, int f) {
@@ -114,7 +92,7 @@ void penetration(const CollisionTopology& topo, const Eigen::Matrix3Xd& x, int t
   c->depth_m = 0.0;
   c->direction.setZero();
   auto try_triangle = [&](int f) {
-    const Eigen::Vector3d q = closest_on_triangle(p, x.col(topo.boundary_triangles(0, f)),
+    const Eigen::Vector3d q = closest_point_on_triangle(p, x.col(topo.boundary_triangles(0, f)),
                                                   x.col(topo.boundary_triangles(1, f)),
                                                   x.col(topo.boundary_triangles(2, f)));
     const double d = (q - p).norm();
