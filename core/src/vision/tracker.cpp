@@ -90,11 +90,9 @@ TrackResult Tracker::track(const cv::Mat& input) const {
     res.status = TrackStatus::kBlankFrame;
     return res;
   }
-  cv::Mat vf, cf, limit, grey;
-  vmax.convertTo(vf, CV_32F);
-  chroma.convertTo(cf, CV_32F);
-  limit = vf * params_.grey_fraction + params_.grey_offset;
-  grey = (cf < limit) & (vf > params_.min_value);
+  cv::Mat limit, grey;
+  cv::addWeighted(vmax, params_.grey_fraction, vmax, 0.0, params_.grey_offset, limit, CV_8U);
+  grey = (chroma < limit) & (vmax > params_.min_value);
   cv::morphologyEx(grey, grey, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
 
   // 2. Shaft component.
@@ -110,24 +108,21 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   double best_area = 0, best_elong = 0, best_len = 0, best_wid = 0;
   Eigen::Vector2d best_mean = Eigen::Vector2d::Zero();
   bool saw_blob = false;
+  // Second moments of every component in one pass over the label image.
+  std::vector<Eigen::Vector3d> second(n, Eigen::Vector3d::Zero());  // Σx², Σxy, Σy²
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    for (int x = 0; x < labels.cols; ++x)
+      if (l[x] > 0) second[l[x]] += Eigen::Vector3d(double(x) * x, double(x) * y, double(y) * y);
+  }
   for (int k = 1; k < n; ++k) {
     const int area = stats.at<int>(k, cv::CC_STAT_AREA);
     if (area < params_.min_shaft_area_px) continue;
     saw_blob = true;
-    // Second moments of the component.
-    const int x0 = stats.at<int>(k, cv::CC_STAT_LEFT), y0 = stats.at<int>(k, cv::CC_STAT_TOP);
-    const int w = stats.at<int>(k, cv::CC_STAT_WIDTH), h = stats.at<int>(k, cv::CC_STAT_HEIGHT);
-    Eigen::Vector2d mean(centroids.at<double>(k, 0), centroids.at<double>(k, 1));
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (int y = y0; y < y0 + h; ++y) {
-      const int* l = labels.ptr<int>(y);
-      for (int x = x0; x < x0 + w; ++x)
-        if (l[x] == k) {
-          const Eigen::Vector2d dxy(x - mean.x(), y - mean.y());
-          cov += dxy * dxy.transpose();
-        }
-    }
-    cov /= area;
+    const Eigen::Vector2d mean(centroids.at<double>(k, 0), centroids.at<double>(k, 1));
+    Eigen::Matrix2d cov;
+    cov << second[k][0] / area - mean.x() * mean.x(), second[k][1] / area - mean.x() * mean.y(),
+        second[k][1] / area - mean.x() * mean.y(), second[k][2] / area - mean.y() * mean.y();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
     const double len = std::sqrt(12 * std::max(es.eigenvalues()[1], 0.0));
     const double wid = std::sqrt(12 * std::max(es.eigenvalues()[0], 1e-9));
@@ -148,11 +143,20 @@ TrackResult Tracker::track(const cv::Mat& input) const {
     res.confidence = 0.1 * best_elong / params_.min_elongation;
     return res;
   }
-  cv::Mat shaft = labels == best;
+  // The rest works in the component's bounding box grown by 10 px (offset o), in full-image
+  // coordinates for every point and line.
+  const int margin = 10;
+  const int rx0 = std::max(0, stats.at<int>(best, cv::CC_STAT_LEFT) - margin);
+  const int ry0 = std::max(0, stats.at<int>(best, cv::CC_STAT_TOP) - margin);
+  const int rx1 = std::min(cam.width_px, stats.at<int>(best, cv::CC_STAT_LEFT) + stats.at<int>(best, cv::CC_STAT_WIDTH) + margin);
+  const int ry1 = std::min(cam.height_px, stats.at<int>(best, cv::CC_STAT_TOP) + stats.at<int>(best, cv::CC_STAT_HEIGHT) + margin);
+  const cv::Rect roi(rx0, ry0, rx1 - rx0, ry1 - ry0);
+  const Eigen::Vector2d o(rx0, ry0);
+  cv::Mat shaft = labels(roi) == best;
 
   // 3. Hough lines on the band around the component, restricted by the trocar direction.
   cv::Mat blurred, edges, band, inner;
-  cv::GaussianBlur(chroma, blurred, {5, 5}, 1.0);
+  cv::GaussianBlur(chroma(roi), blurred, {5, 5}, 1.0, 1.0, cv::BORDER_REPLICATE);
   cv::Canny(blurred, edges, params_.canny_low, params_.canny_high);
   cv::dilate(shaft, band, cv::Mat(), {-1, -1}, 3);
   cv::erode(shaft, inner, cv::Mat(), {-1, -1}, 3);
@@ -164,7 +168,8 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   Eigen::Vector3d coarse[2];
   bool have[2] = {false, false};
   for (const cv::Vec2f& hl : hough) {
-    const Eigen::Vector3d l(std::cos(hl[1]), std::sin(hl[1]), -hl[0]);
+    const Eigen::Vector2d ln(std::cos(hl[1]), std::sin(hl[1]));
+    const Eigen::Vector3d l(ln.x(), ln.y(), -hl[0] - ln.dot(o));
     const Eigen::Vector2d dir(-l.y(), l.x());
     if (std::acos(std::min(1.0, std::abs(dir.dot(toward)))) > params_.cone_rad) continue;
     const double dist = l.head<2>().dot(best_mean) + l.z();
@@ -192,7 +197,8 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   double s_lo = 1e300, s_hi = -1e300;
   std::vector<cv::Point> pts;
   cv::findNonZero(shaft, pts);
-  for (const cv::Point& p : pts) {
+  for (cv::Point& p : pts) {
+    p += cv::Point(rx0, ry0);
     const double s = a_dir.dot(Eigen::Vector2d(p.x, p.y) - best_mean);
     s_lo = std::min(s_lo, s), s_hi = std::max(s_hi, s);
   }
@@ -215,7 +221,7 @@ TrackResult Tracker::track(const cv::Mat& input) const {
         bool ok = true;
         for (double t = -half; t <= half + 1e-9; t += h) {
           const Eigen::Vector2d q = base + out * t * n;
-          const float vx = bilinear(gx, q.x(), q.y()), vy = bilinear(gy, q.x(), q.y());
+          const float vx = bilinear(gx, q.x() - o.x(), q.y() - o.y()), vy = bilinear(gy, q.x() - o.x(), q.y() - o.y());
           if (std::isnan(vx)) { ok = false; break; }
           prof.push_back(out * (vx * n.x() + vy * n.y()));
         }
@@ -265,7 +271,7 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   bool inside = true;
   for (double t = -4; t <= 4 + 1e-9; t += h) {
     const Eigen::Vector2d q = mid + (s_end + t) * a_dir;
-    const float vx = bilinear(gx, q.x(), q.y()), vy = bilinear(gy, q.x(), q.y());
+    const float vx = bilinear(gx, q.x() - o.x(), q.y() - o.y()), vy = bilinear(gy, q.x() - o.x(), q.y() - o.y());
     if (std::isnan(vx)) { inside = false; break; }
     prof.push_back(vx * a_dir.x() + vy * a_dir.y());
   }
