@@ -82,8 +82,10 @@ void SurfaceBvh::refit(const Eigen::Matrix3Xd& positions_m) {
   const std::vector<fcl::Vector3d> points = to_points(positions_m);
   impl_->model->beginUpdateModel();
   impl_->model->updateSubModel(points);
-  // Top-down refit (each volume fitted to its primitives again): FCL 0.7's bottom-up OBB-RSS merge
-  // gave distances up to 6 cm too large on a jittered surface (test DistanceEqualsBruteForce...).
+  // Top-down refit (every volume fitted to its triangles again, O(n log n)): FCL 0.7's bottom-up
+  // merge of OBB-RSS (and of RSS) volumes gave distances centimetres too large on a jittered surface
+  // (test DistanceEqualsBruteForceOnADeformedSurface); AABB trees refit bottom-up correctly but FCL
+  // has no AABB mesh–shape distance.
   impl_->model->endUpdateModel(true, false);
   impl_->object->computeAABB();
 }
