@@ -10,6 +10,7 @@
 // noise: SD of additive Gaussian sensor noise in 8-bit levels; blur: SD of a Gaussian defocus blur;
 // k1: radial distortion rendered and given to the tracker (k2 = −k1/3 keeps the map monotonic).
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -27,6 +28,13 @@
 using namespace tessera;
 
 namespace {
+
+// CPU time of the calling thread: on a shared build machine wall time counts other processes too.
+double thread_cpu_s() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 struct Stats {
   std::vector<Eigen::Vector3d> err;
@@ -145,9 +153,9 @@ int main(int argc, char** argv) {
         wide += nz;
         wide.convertTo(img, CV_8UC3);
       }
-      const auto t0 = std::chrono::steady_clock::now();
+      const double t0 = thread_cpu_s();
       const vision::TrackResult r = tracker.track(img);
-      track_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      track_seconds += thread_cpu_s() - t0;
       ++tracked;
       const Eigen::Vector3d truth = scene.tip_camera_m();
       csv << names[seq] << ',' << i << ',' << r.found << ',' << r.confidence;
@@ -167,7 +175,7 @@ int main(int argc, char** argv) {
     b.print("width B3", frames);
     f.print("fused", frames);
   }
-  std::printf("tracker: %.2f ms/frame, %.0f frames/s on one thread (%d frames)\n", 1e3 * track_seconds / tracked,
+  std::printf("tracker: %.2f ms/frame thread CPU time, %.0f frames/s on one core (%d frames)\n", 1e3 * track_seconds / tracked,
               tracked / track_seconds, tracked);
 
   // Renderer frame time: 640×480, the instrument plus a 224×224-cell board (100,352 triangles).
@@ -182,6 +190,7 @@ int main(int argc, char** argv) {
   const int reps = 20;
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < reps; ++i) renderer.render();
+  // Wall time: llvmpipe rasterises on its own threads (LP_NUM_THREADS).
   const double ms = 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
   std::printf("renderer: 640x480, %d triangles: %.1f ms/frame (%.1f frames/s, llvmpipe, incl. readback)\n",
               board.mesh.num_triangles() + render::make_instrument({}).num_triangles(), ms, 1e3 / ms);

@@ -96,8 +96,11 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   cv::morphologyEx(grey, grey, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
 
   // 2. Shaft component.
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(grey, labels, stats, centroids, 8, CV_32S);
+  // Components are labelled at half resolution (4x fewer pixels; the shaft is several pixels wide)
+  // and measured in full-resolution pixels: x_full = 2 x_half + 1/2.
+  cv::Mat grey_half, labels, stats, centroids;
+  cv::resize(grey, grey_half, {}, 0.5, 0.5, cv::INTER_NEAREST);
+  const int n = cv::connectedComponentsWithStats(grey_half, labels, stats, centroids, 8, CV_32S);
   const Eigen::Vector3d t_h = geometry_.K * params_.trocar_camera_m;  // t̃′, homogeneous
   auto dir_to_trocar = [&](const Eigen::Vector2d& m) {
     Eigen::Vector2d d = t_h.head<2>() - t_h.z() * m;
@@ -116,13 +119,16 @@ TrackResult Tracker::track(const cv::Mat& input) const {
       if (l[x] > 0) second[l[x]] += Eigen::Vector3d(double(x) * x, double(x) * y, double(y) * y);
   }
   for (int k = 1; k < n; ++k) {
-    const int area = stats.at<int>(k, cv::CC_STAT_AREA);
+    const int area_half = stats.at<int>(k, cv::CC_STAT_AREA);
+    const double area = 4.0 * area_half;
     if (area < params_.min_shaft_area_px) continue;
     saw_blob = true;
-    const Eigen::Vector2d mean(centroids.at<double>(k, 0), centroids.at<double>(k, 1));
+    const Eigen::Vector2d mh(centroids.at<double>(k, 0), centroids.at<double>(k, 1));
+    const Eigen::Vector2d mean = 2 * mh + Eigen::Vector2d::Constant(0.5);
     Eigen::Matrix2d cov;
-    cov << second[k][0] / area - mean.x() * mean.x(), second[k][1] / area - mean.x() * mean.y(),
-        second[k][1] / area - mean.x() * mean.y(), second[k][2] / area - mean.y() * mean.y();
+    cov << second[k][0] / area_half - mh.x() * mh.x(), second[k][1] / area_half - mh.x() * mh.y(),
+        second[k][1] / area_half - mh.x() * mh.y(), second[k][2] / area_half - mh.y() * mh.y();
+    cov *= 4.0;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(cov);
     const double len = std::sqrt(12 * std::max(es.eigenvalues()[1], 0.0));
     const double wid = std::sqrt(12 * std::max(es.eigenvalues()[0], 1e-9));
@@ -146,13 +152,17 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   // The rest works in the component's bounding box grown by 10 px (offset o), in full-image
   // coordinates for every point and line.
   const int margin = 10;
-  const int rx0 = std::max(0, stats.at<int>(best, cv::CC_STAT_LEFT) - margin);
-  const int ry0 = std::max(0, stats.at<int>(best, cv::CC_STAT_TOP) - margin);
-  const int rx1 = std::min(cam.width_px, stats.at<int>(best, cv::CC_STAT_LEFT) + stats.at<int>(best, cv::CC_STAT_WIDTH) + margin);
-  const int ry1 = std::min(cam.height_px, stats.at<int>(best, cv::CC_STAT_TOP) + stats.at<int>(best, cv::CC_STAT_HEIGHT) + margin);
+  const int rx0 = std::max(0, 2 * stats.at<int>(best, cv::CC_STAT_LEFT) - margin);
+  const int ry0 = std::max(0, 2 * stats.at<int>(best, cv::CC_STAT_TOP) - margin);
+  const int rx1 = std::min(cam.width_px, 2 * (stats.at<int>(best, cv::CC_STAT_LEFT) + stats.at<int>(best, cv::CC_STAT_WIDTH)) + margin);
+  const int ry1 = std::min(cam.height_px, 2 * (stats.at<int>(best, cv::CC_STAT_TOP) + stats.at<int>(best, cv::CC_STAT_HEIGHT)) + margin);
   const cv::Rect roi(rx0, ry0, rx1 - rx0, ry1 - ry0);
   const Eigen::Vector2d o(rx0, ry0);
-  cv::Mat shaft = labels(roi) == best;
+  // Full-resolution shaft mask: the grey pixels whose half-resolution (dilated) label is the shaft's.
+  cv::Mat mine = labels == best, mine_full;
+  cv::dilate(mine, mine, cv::Mat());
+  cv::resize(mine, mine_full, grey.size(), 0, 0, cv::INTER_NEAREST);
+  cv::Mat shaft = grey(roi) & mine_full(roi);
 
   // 3. Hough lines on the band around the component, restricted by the trocar direction.
   cv::Mat blurred, edges, band, inner;
@@ -162,12 +172,28 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   cv::erode(shaft, inner, cv::Mat(), {-1, -1}, 3);
   band &= ~inner;
   edges &= band;
-  std::vector<cv::Vec2f> hough;
-  cv::HoughLines(edges, hough, 1, CV_PI / 360, std::max(20, static_cast<int>(0.25 * best_len)));
+  // The Hough accumulator spans only normal angles θ within cone_rad of the normal of the direction
+  // to t̃′ (split in two where that range wraps past 0 or π).
   const Eigen::Vector2d toward = dir_to_trocar(best_mean);
+  std::vector<cv::Vec3f> hough;  // ρ, θ, votes
+  {
+    double theta0 = std::atan2(toward.x(), -toward.y());  // the normal (−t_y, t_x) as (cos θ, sin θ)
+    theta0 = std::fmod(theta0 + 2 * M_PI, M_PI);
+    const double lo = theta0 - params_.cone_rad, hi = theta0 + params_.cone_rad;
+    const int votes = std::max(20, static_cast<int>(0.25 * best_len));
+    std::vector<cv::Vec3f> part;
+    auto run = [&](double a, double b) {
+      cv::HoughLines(edges, part, 1, CV_PI / 360, votes, 0, 0, a, b);
+      hough.insert(hough.end(), part.begin(), part.end());
+    };
+    if (lo < 0) run(0, hi), run(lo + M_PI, M_PI);
+    else if (hi > M_PI) run(lo, M_PI), run(0, hi - M_PI);
+    else run(lo, hi);
+    std::stable_sort(hough.begin(), hough.end(), [](const cv::Vec3f& a, const cv::Vec3f& b) { return a[2] > b[2]; });
+  }
   Eigen::Vector3d coarse[2];
   bool have[2] = {false, false};
-  for (const cv::Vec2f& hl : hough) {
+  for (const cv::Vec3f& hl : hough) {
     const Eigen::Vector2d ln(std::cos(hl[1]), std::sin(hl[1]));
     const Eigen::Vector3d l(ln.x(), ln.y(), -hl[0] - ln.dot(o));
     const Eigen::Vector2d dir(-l.y(), l.x());
