@@ -111,8 +111,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/rigid)
 endif()
 
 # world: composes a scene's components into a running simulation; it alone depends on every model area.
-set(TESSERA_WORLD_DEPS tessera_scene tessera_sim tessera_tissue tessera_collide)
-foreach(optional fluid rigid render vision)
+set(TESSERA_WORLD_DEPS tessera_scene tessera_sim tessera_tissue tessera_collide tessera_fluid)
+foreach(optional rigid render vision)
   if(TARGET tessera_${optional})
     list(APPEND TESSERA_WORLD_DEPS tessera_${optional})
   endif()

@@ -10,6 +10,11 @@
 //         publishes   tessera/<tool>/wrench    (geometry_msgs/WrenchStamped, in the tool frame, each main step)
 //                     tessera/<tool>/pose      (geometry_msgs/PoseStamped, the tool pose the simulation uses)
 //                     /clock (rosgraph_msgs/Clock, simulated time), tf2 world_frame → <tool>
+// With a fluid component, at the fluid rate:
+//   publishes   tessera/fluid/cavity_pressure (std_msgs/Float64, Pa gauge)
+//               tessera/fluid/valves          (std_msgs/Float64MultiArray [inflow_open, outflow_open, pump_Pa])
+//   subscribes  tessera/fluid/valve_cmd       (std_msgs/Float64MultiArray [inflow_open, outflow_open], each in [0, 1])
+//               tessera/fluid/pump_cmd        (std_msgs/Float64, pump pressure in Pa, >= 0)
 // Services: ~pause, ~unpause, ~reset (std_srvs/Empty), ~step (tessera/Step: N main steps, then paused)
 // Bad pose messages (NaN, non-unit quaternion, unknown frame) are rejected with a warning (throttled per field);
 // the last good command is kept.
@@ -18,6 +23,8 @@
 #include <geometry_msgs/WrenchStamped.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
+#include <std_msgs/Float64.h>
+#include <std_msgs/Float64MultiArray.h>
 #include <std_srvs/Empty.h>
 #include <tessera/Step.h>
 #include <tf2_ros/transform_broadcaster.h>
@@ -60,6 +67,12 @@ class SimNode {
       wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("tessera/" + tool + "/wrench", 100);
       pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("tessera/" + tool + "/pose", 100);
       pose_sub_ = nh.subscribe("tessera/" + tool + "/pose_cmd", 100, &SimNode::on_pose, this);
+    }
+    if (sim_->fluid()) {
+      pressure_pub_ = nh.advertise<std_msgs::Float64>("tessera/fluid/cavity_pressure", 10);
+      valves_pub_ = nh.advertise<std_msgs::Float64MultiArray>("tessera/fluid/valves", 10);
+      valve_sub_ = nh.subscribe("tessera/fluid/valve_cmd", 10, &SimNode::on_valves, this);
+      pump_sub_ = nh.subscribe("tessera/fluid/pump_cmd", 10, &SimNode::on_pump, this);
     }
     services_.push_back(pnh.advertiseService("pause", &SimNode::on_pause, this));
     services_.push_back(pnh.advertiseService("unpause", &SimNode::on_unpause, this));
@@ -111,6 +124,16 @@ class SimNode {
     rosgraph_msgs::Clock clock;
     clock.clock = stamp;
     clock_pub_.publish(clock);
+    if (sim_->fluid() && sim_->fluid()->time_s() != last_fluid_time_s_) {
+      last_fluid_time_s_ = sim_->fluid()->time_s();
+      std_msgs::Float64 pressure;
+      pressure.data = sim_->fluid()->hydraulics().cavity_pressure_Pa;
+      pressure_pub_.publish(pressure);
+      const auto& c = sim_->fluid()->commands();
+      std_msgs::Float64MultiArray valves;
+      valves.data = {c.inflow_open, c.outflow_open, c.pump_pressure_Pa};
+      valves_pub_.publish(valves);
+    }
     if (!sim_->has_tool()) return;
     const auto w = sim_->tool_wrench();
     geometry_msgs::WrenchStamped msg;
@@ -158,13 +181,35 @@ class SimNode {
       ++accepted_;
     } catch (const tessera::Error& e) {
       ++rejected_;
-      // Throttled per offending field, so one kind of bad input cannot hide another.
-      const ros::WallTime now = ros::WallTime::now();
-      ros::WallTime& last = last_warning_[e.context().field];
-      if (last.isZero() || (now - last).toSec() >= 1.0) {
-        last = now;
-        ROS_WARN("tessera_sim: rejected tool pose (keeping the last good one): %s", e.what());
-      }
+      warn_rejected("tool pose", e);
+    }
+  }
+
+  void on_valves(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+    try {
+      if (msg->data.size() != 2) throw tessera::Error("expected [inflow_open, outflow_open]", {"", 0, "data", -1});
+      std::lock_guard<std::mutex> lock(mutex_);
+      sim_->command_valves(msg->data[0], msg->data[1]);
+    } catch (const tessera::Error& e) {
+      warn_rejected("valve command", e);
+    }
+  }
+  void on_pump(const std_msgs::Float64::ConstPtr& msg) {
+    try {
+      std::lock_guard<std::mutex> lock(mutex_);
+      sim_->command_pump_pressure(msg->data);
+    } catch (const tessera::Error& e) {
+      warn_rejected("pump command", e);
+    }
+  }
+
+  // Throttled per offending field, so one kind of bad input cannot hide another.
+  void warn_rejected(const std::string& what, const tessera::Error& e) {
+    const ros::WallTime now = ros::WallTime::now();
+    ros::WallTime& last = last_warning_[what + e.context().field];
+    if (last.isZero() || (now - last).toSec() >= 1.0) {
+      last = now;
+      ROS_WARN("tessera_sim: rejected %s (keeping the last good one): %s", what.c_str(), e.what());
     }
   }
 
@@ -199,8 +244,9 @@ class SimNode {
   double duration_s_ = 0.0;
   long accepted_ = 0, rejected_ = 0;
   std::map<std::string, ros::WallTime> last_warning_;
-  ros::Publisher clock_pub_, wrench_pub_, pose_pub_;
-  ros::Subscriber pose_sub_;
+  ros::Publisher clock_pub_, wrench_pub_, pose_pub_, pressure_pub_, valves_pub_;
+  ros::Subscriber pose_sub_, valve_sub_, pump_sub_;
+  double last_fluid_time_s_ = -1.0;
   std::vector<ros::ServiceServer> services_;
   tf2_ros::TransformBroadcaster tf_;
 };

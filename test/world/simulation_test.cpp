@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 
 #include "../support/temp_file.hpp"
 #include "tessera/common/error.hpp"
@@ -57,7 +59,8 @@ TEST(Registry, ComponentsTheSceneDoesNotNameAreNeverConstructed) {
   });
   const Simulation tissue_only = make("tissue_only.yaml", kTissue, r);
   EXPECT_EQ(r.constructed("corotational_fem"), 1);
-  for (const char* unused : {"linear_fem", "neo_hookean_fem", "sphere_tool", "capsule_tool", "node_penalty", "counting_tool"})
+  for (const char* unused :
+       {"linear_fem", "neo_hookean_fem", "sphere_tool", "capsule_tool", "node_penalty", "stable_fluids", "counting_tool"})
     EXPECT_EQ(r.constructed(unused), 0) << unused;
   EXPECT_EQ(counting_tool_calls, 0);
   EXPECT_FALSE(tissue_only.has_tool());
@@ -189,6 +192,53 @@ TEST(DefaultScene, HeldProbeForceSettles) {
   EXPECT_GT(a.force_N.z(), 0.25 * 20.0 * a.max_penetration_m * a.num_contacts);
   EXPECT_LE(a.force_N.norm(), 20.0 * a.max_penetration_m * a.num_contacts * (1 + 1e-9));
   EXPECT_NEAR(b.force_N.z(), a.force_N.z(), 0.01 * a.force_N.z());
+}
+
+}  // namespace
+}  // namespace tessera::world
+
+namespace tessera::world {
+namespace {
+
+const std::string kFluidHeader = "scene: f\nrates_Hz: {main: 100, fluid: 25}\ncomponents:\n";
+const std::string kFluid = R"(  fluid:
+    type: stable_fluids
+    rate: fluid
+    domain_min_m: [-0.01, -0.01, -0.01]
+    domain_max_m: [0.01, 0.01, 0.01]
+    spacing_m: 0.002
+    outflow_open: 0
+)";
+
+// The fluid is stepped by its own rate group, and the valve and pump commands reach it: with the
+// outflow shut the cavity fills towards the pump pressure as P(t) = P_pump (1 − e^(−t/τ)), τ = R_in C
+// (the lumped hydraulics of the hysteroscopy spec), which the lock-step run reproduces at its ticks.
+TEST(Fluid, StepsAtItsRateAndFollowsValveAndPumpCommands) {
+  Simulation sim(scene::load_scene_file(write_scene("fluid.yaml", kFluidHeader + kFluid)), builtin_registry());
+  ASSERT_NE(sim.fluid(), nullptr);
+  sim.command_pump_pressure(10000.0);
+  sim.step(20);  // 0.2 s of main time: 5 fluid steps at 25 Hz
+  const auto& s = sim.scheduler();
+  EXPECT_EQ(s.stats(s.find_group("fluid")).steps, 5);
+  EXPECT_NEAR(sim.fluid()->time_s(), 0.2, 1e-12);
+  const double tau_s = 3.2e9 * 3.75e-10;  // default R_in · C_cav = 1.2 s
+  EXPECT_NEAR(sim.fluid()->hydraulics().cavity_pressure_Pa, 10000.0 * (1 - std::exp(-0.2 / tau_s)), 0.01 * 10000.0 * 0.2 / tau_s);
+  // Inflow shut too: the pressure holds (closed cavity).
+  sim.command_valves(0.0, 0.0);
+  const double held = sim.fluid()->hydraulics().cavity_pressure_Pa;
+  sim.step(20);
+  EXPECT_NEAR(sim.fluid()->hydraulics().cavity_pressure_Pa, held, 1e-9 * held);
+  EXPECT_THROW(sim.command_valves(1.5, 0.0), Error);
+}
+
+TEST(Fluid, CavityWallFromTissueNeedsATissue) {
+  try {
+    Simulation sim(scene::load_scene_file(write_scene("fluid_wall.yaml", kFluidHeader + kFluid + "    cavity_wall: tissue\n")),
+                   builtin_registry());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().field, "components.fluid.cavity_wall");
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "tessera/collide/penalty_contact.hpp"
+#include "tessera/fluid/factory.hpp"
 #include "tessera/tissue/factory.hpp"
 #include "tessera/world/simulation.hpp"
 
@@ -85,6 +86,9 @@ Registry builtin_registry() {
     m.stiffness_N_m = p.number("stiffness_N_m", scene::Range::positive());
     m.damping_N_s_m = p.number("damping_N_s_m", 0.0, scene::Range::non_negative());
     return std::make_unique<NodePenaltyContact>(m);
+  });
+  r.add<fluid::DistensionFluid>("fluid", "stable_fluids", [](const scene::Params& p, const BuildContext&) {
+    return fluid::make_fluid("stable_fluids", p);
   });
   return r;
 }

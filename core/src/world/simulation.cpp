@@ -21,6 +21,11 @@ Simulation::Simulation(scene::SceneFile scene, const Registry& registry)
       context.tool = tool_.get();
     } else if (spec.slot == "contact") {
       contact_ = registry.build<ContactModel>(spec, context);
+    } else if (spec.slot == "fluid") {
+      fluid_wall_from_tissue_ = spec.params.choice("cavity_wall", {"domain", "tissue"}, "domain") == "tissue";
+      if (fluid_wall_from_tissue_ && !tissue_) spec.params.fail("cavity_wall", "cavity_wall: tissue needs a tissue component");
+      fluid_ = registry.build<fluid::DistensionFluid>(spec, context);
+      if (fluid_wall_from_tissue_) cavity_ = fluid::cavity_surface(tissue_->rest_mesh());
     } else {
       spec.params.fail("type", "the '" + spec.slot + "' slot is not available in this build");
     }
@@ -38,12 +43,15 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
     const bool steps_tissue = tissue_ && scene_.find("tissue")->rate_group == g.name;
     const bool steps_tool = tool_ && scene_.find("tool")->rate_group == g.name;
     const bool steps_contact = contact_ && scene_.find("contact")->rate_group == g.name;
-    if (g.name != "main" && !steps_tissue && !steps_tool && !steps_contact) continue;
-    const int id = scheduler->add_group(g.name, g.rate_Hz, [this, steps_tissue, steps_tool, steps_contact](sim::TimeNs, double dt_s) {
-      if (steps_tool) update_tool(dt_s);
-      if (steps_contact) update_contact();
-      if (steps_tissue) tissue_->step(dt_s);
-    });
+    const bool steps_fluid = fluid_ && scene_.find("fluid")->rate_group == g.name;
+    if (g.name != "main" && !steps_tissue && !steps_tool && !steps_contact && !steps_fluid) continue;
+    const int id = scheduler->add_group(
+        g.name, g.rate_Hz, [this, steps_tissue, steps_tool, steps_contact, steps_fluid](sim::TimeNs, double dt_s) {
+          if (steps_tool) update_tool(dt_s);
+          if (steps_contact) update_contact();
+          if (steps_fluid) update_fluid(dt_s);
+          if (steps_tissue) tissue_->step(dt_s);
+        });
     if (g.name == "main") scheduler->set_main_group(id);
   }
   return scheduler;
@@ -67,6 +75,19 @@ void Simulation::reset() {
   }
   contact_result_ = collide::ContactResult{};
   if (tissue_) contact_result_.node_force_N.setZero(3, tissue_->positions_m().cols());
+  if (fluid_) {
+    fluid_->reset();
+    fluid_report_ = fluid::FluidStepReport{};
+  }
+  if (tissue_) fluid_force_N_.setZero(3, tissue_->positions_m().cols());
+}
+
+void Simulation::command_valves(double inflow_open, double outflow_open) {
+  if (fluid_) fluid_->set_valves(inflow_open, outflow_open);
+}
+
+void Simulation::command_pump_pressure(double pressure_Pa) {
+  if (fluid_) fluid_->set_pump_pressure_Pa(pressure_Pa);
 }
 
 void Simulation::command_tool_pose(const Eigen::Isometry3d& T_world_tool) {
@@ -108,8 +129,28 @@ void Simulation::update_tool(double dt_s) {
 
 void Simulation::update_contact() {
   contact_->compute(tool_->model, tool_state_, *tissue_, &contact_result_);
-  tissue_->set_external_forces(contact_result_.node_force_N);
+  apply_tissue_forces();
 }
+
+// The fluid sees the deformed cavity wall and the scope tip, steps, and loads the wall with its
+// pressure (forces held until the next fluid step).
+void Simulation::update_fluid(double dt_s) {
+  if (tool_) fluid_->set_scope_tip(tool_state_.T_world_tool);
+  Eigen::Matrix3Xd wall_m;
+  if (fluid_wall_from_tissue_) {
+    wall_m = tissue_->positions_m()(Eigen::all, cavity_.nodes);
+    fluid_->set_wall(wall_m, cavity_.mesh.triangles, tissue_->velocities_m_s()(Eigen::all, cavity_.nodes));
+  }
+  fluid_report_ = fluid_->step(dt_s);
+  if (fluid_wall_from_tissue_) {
+    const Eigen::Matrix3Xd f = fluid_->wall_forces_N(wall_m, cavity_.mesh.triangles);
+    fluid_force_N_.setZero();
+    fluid_force_N_(Eigen::all, cavity_.nodes) = f;
+    apply_tissue_forces();
+  }
+}
+
+void Simulation::apply_tissue_forces() { tissue_->set_external_forces(contact_result_.node_force_N + fluid_force_N_); }
 
 std::uint64_t Simulation::state_hash() const {
   sim::StateHasher h;
@@ -122,6 +163,12 @@ std::uint64_t Simulation::state_hash() const {
   h.add(tool_state_.velocity_world_m_s);
   h.add(contact_result_.node_force_N);
   h.add(contact_result_.force_on_tool_world_N);
+  if (fluid_) {
+    h.add(fluid_->time_s());
+    h.add(fluid_->hydraulics().cavity_pressure_Pa);
+    h.add(fluid_->particle_positions_m());
+    h.add(fluid_force_N_);
+  }
   return h.digest();
 }
 

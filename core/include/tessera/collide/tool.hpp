@@ -1,8 +1,8 @@
 // A rigid surgical tool: its immutable shape (ToolModel) and its commanded motion (ToolState).
 //
-// Shapes are capsules in the tool frame: the segment from the tool origin along −z for length_m
-// (REP-103 tool frame: the shaft points along +z towards the handle, the tip is the origin),
-// swept by radius_m. A sphere is a capsule of zero length. The signed distance of a point to the
+// Shapes are capsules in the tool frame: the tip is the origin, the tool looks along its +z axis (a
+// scope's view and inflow direction), and the shaft runs from the tip along −z towards the handle for
+// length_m, swept by radius_m. A sphere is a capsule of zero length. The signed distance of a point to the
 // tool is what the contact models consume.
 #pragma once
 
