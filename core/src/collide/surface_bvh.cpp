@@ -38,9 +38,18 @@ fcl::Transform3d tool_pose(const ToolModel& tool, const Eigen::Isometry3d& T_wor
 
 }  // namespace
 
+// Two hierarchies over the same triangles: an AABB tree for contact queries, refitted bottom-up each
+// step (exact for boxes, O(n)), and an OBB-RSS tree for distance queries (FCL has no AABB mesh–shape
+// distance), refitted top-down (O(n log n)) only when a distance is asked for after the surface
+// moved: FCL 0.7's bottom-up merge of OBB-RSS (and RSS) volumes gave distances centimetres too
+// large on a jittered surface (test DistanceEqualsBruteForceOnADeformedSurface).
 struct SurfaceBvh::Impl {
+  std::shared_ptr<fcl::BVHModel<fcl::AABBd>> contact_model;
+  std::unique_ptr<fcl::CollisionObjectd> contact_object;
   std::shared_ptr<fcl::BVHModel<fcl::OBBRSSd>> model;
   std::unique_ptr<fcl::CollisionObjectd> object;
+  std::vector<fcl::Vector3d> points;
+  bool distance_stale = false;
   int num_vertices = 0;
   int num_triangles = 0;
 };
@@ -63,6 +72,12 @@ SurfaceBvh::SurfaceBvh(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3
   impl_->model->endModel();
   impl_->object = std::make_unique<fcl::CollisionObjectd>(impl_->model, fcl::Transform3d::Identity());
   impl_->object->computeAABB();
+  impl_->contact_model = std::make_shared<fcl::BVHModel<fcl::AABBd>>();
+  impl_->contact_model->beginModel(static_cast<int>(tris.size()), static_cast<int>(points.size()));
+  impl_->contact_model->addSubModel(points, tris);
+  impl_->contact_model->endModel();
+  impl_->contact_object = std::make_unique<fcl::CollisionObjectd>(impl_->contact_model, fcl::Transform3d::Identity());
+  impl_->contact_object->computeAABB();
   impl_->num_vertices = static_cast<int>(points.size());
   impl_->num_triangles = static_cast<int>(tris.size());
 }
@@ -79,18 +94,22 @@ void SurfaceBvh::refit(const Eigen::Matrix3Xd& positions_m) {
     throw Error("refit with " + std::to_string(positions_m.cols()) + " vertices for a surface of " +
                     std::to_string(impl_->num_vertices),
                 {"", 0, "positions_m", -1});
-  const std::vector<fcl::Vector3d> points = to_points(positions_m);
-  impl_->model->beginUpdateModel();
-  impl_->model->updateSubModel(points);
-  // Top-down refit (every volume fitted to its triangles again, O(n log n)): FCL 0.7's bottom-up
-  // merge of OBB-RSS (and of RSS) volumes gave distances centimetres too large on a jittered surface
-  // (test DistanceEqualsBruteForceOnADeformedSurface); AABB trees refit bottom-up correctly but FCL
-  // has no AABB mesh–shape distance.
-  impl_->model->endUpdateModel(true, false);
-  impl_->object->computeAABB();
+  impl_->points = to_points(positions_m);
+  impl_->contact_model->beginUpdateModel();
+  impl_->contact_model->updateSubModel(impl_->points);
+  impl_->contact_model->endUpdateModel(true, true);   // refit, bottom-up
+  impl_->contact_object->computeAABB();
+  impl_->distance_stale = true;
 }
 
-SurfaceDistance SurfaceBvh::distance(const ToolModel& tool, const Eigen::Isometry3d& T_world_tool) const {
+SurfaceDistance SurfaceBvh::distance(const ToolModel& tool, const Eigen::Isometry3d& T_world_tool) {
+  if (impl_->distance_stale) {
+    impl_->model->beginUpdateModel();
+    impl_->model->updateSubModel(impl_->points);
+    impl_->model->endUpdateModel(true, false);   // refit, top-down
+    impl_->object->computeAABB();
+    impl_->distance_stale = false;
+  }
   const fcl::CollisionObjectd tool_object(tool_geometry(tool), tool_pose(tool, T_world_tool));
   fcl::DistanceRequestd request(true);   // nearest points
   request.distance_tolerance = 1e-12;    // GJK stop threshold [m] (FCL default 1e-6)
@@ -119,7 +138,7 @@ void SurfaceBvh::contacts(const ToolModel& tool, const Eigen::Isometry3d& T_worl
   fcl::CollisionRequestd request(static_cast<std::size_t>(max_contacts), true);
   request.gjk_solver_type = fcl::GST_INDEP;
   fcl::CollisionResultd result;
-  fcl::collide(impl_->object.get(), &tool_object, request, result);
+  fcl::collide(impl_->contact_object.get(), &tool_object, request, result);
   for (std::size_t i = 0; i < result.numContacts(); ++i) {
     const fcl::Contactd& c = result.getContact(i);
     SurfaceContact s;

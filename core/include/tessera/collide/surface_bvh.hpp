@@ -1,8 +1,9 @@
 // Rigid tool vs deforming tissue surface with FCL (Pan, Chitta, Manocha, "FCL: A general purpose
-// library for collision and proximity queries", ICRA 2012): the surface triangles in an OBB-RSS
-// bounding-volume hierarchy built once from the rest shape and refitted top-down to the current
-// vertex positions each step (the tree topology is kept, only the volumes change), queried against
-// the tool's capsule or sphere (ToolModel) for the closest distance and for the triangle contacts.
+// library for collision and proximity queries", ICRA 2012): the surface triangles in bounding-volume
+// hierarchies built once from the rest shape and refitted to the current vertex positions (the tree
+// topology is kept, only the volumes change), queried against the tool's capsule or sphere
+// (ToolModel) for the triangle contacts (AABB tree, refitted every step in O(n)) and for the closest
+// distance (OBB-RSS tree, refitted in O(n log n) on the first distance query after a move).
 #pragma once
 
 #include <Eigen/Core>
@@ -37,12 +38,13 @@ class SurfaceBvh {
   SurfaceBvh(SurfaceBvh&&) noexcept;
   SurfaceBvh& operator=(SurfaceBvh&&) noexcept;
 
-  // Moves the vertices to positions_m (same count) and refits the hierarchy.
+  // Moves the vertices to positions_m (same count) and refits the contact hierarchy.
   void refit(const Eigen::Matrix3Xd& positions_m);
 
   // Closest points between the tool at T_world_tool and the surface (FCL's GJK for capsules, run to
-  // a 1e-12 m stop threshold; spheres use FCL's closed form). 0 when they overlap.
-  SurfaceDistance distance(const ToolModel& tool, const Eigen::Isometry3d& T_world_tool) const;
+  // a 1e-12 m stop threshold; spheres use FCL's closed form). 0 when they overlap. Non-const: it
+  // refits the distance hierarchy if the surface moved since the last distance query.
+  SurfaceDistance distance(const ToolModel& tool, const Eigen::Isometry3d& T_world_tool);
 
   // Triangles the tool overlaps (at most max_contacts), with FCL's per-triangle contact estimate
   // (depth of the tool into that triangle's closest feature).
