@@ -332,8 +332,11 @@ TrackResult Tracker::track(const cv::Mat& input) const {
   FeatureNoise noise = params_.noise;
   const double rms = std::max(0.05, 0.5 * (res.edge_rms_px[0] + res.edge_rms_px[1]));
   const int npts = std::max(2, std::min(res.edge_points[0], res.edge_points[1]));
-  if (noise.line_offset_px <= 0) noise.line_offset_px = rms * std::sqrt(4.0 / npts);
-  if (noise.line_angle_rad <= 0) noise.line_angle_rad = rms * std::sqrt(12.0 / npts) / npts;
+  // From the fit when not given: the standard errors of a line's offset (4σ²/N at an end of the
+  // support) and slope (12σ²/N³), floored by the systematic errors seen on noise-free renders
+  // (0.03 px, 1 mrad: aliasing and the cap's silhouette).
+  if (noise.line_offset_px <= 0) noise.line_offset_px = std::max(0.03, rms * std::sqrt(4.0 / npts));
+  if (noise.line_angle_rad <= 0) noise.line_angle_rad = std::max(1e-3, rms * std::sqrt(12.0 / npts) / npts);
   res.fused = tip_fused(res.features, geometry_, noise);
   res.found = res.apparent_width.valid && res.fused.valid;
   res.status = res.found ? TrackStatus::kFound : TrackStatus::kEdgesNotFound;
