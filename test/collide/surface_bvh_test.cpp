@@ -88,6 +88,14 @@ TEST(SurfaceBvh, ContactsOfAPressedSphereReportItsPenetration) {
   EXPECT_NEAR(deepest.penetration_depth_m, 0.002, 1e-9);
   bvh.contacts({"sphere", 0.005, 0.0}, at({0.043, 0.051, 0.0251}), 100, &c);   // 0.1 mm above
   EXPECT_TRUE(c.empty());
+  // The surface sinks by 1 mm: after the refit the same pose is 1 mm into it.
+  mesh::TriMesh moved = s;
+  moved.positions_m.row(2).array() -= 0.001;
+  bvh.refit(moved.positions_m);
+  bvh.contacts({"sphere", 0.005, 0.0}, at({0.043, 0.051, 0.023}), 100, &c);
+  double deepest_after = 0.0;
+  for (const SurfaceContact& k : c) deepest_after = std::max(deepest_after, k.penetration_depth_m);
+  EXPECT_NEAR(deepest_after, 0.001, 1e-9);
 }
 
 TEST(SurfaceBvh, BadInputIsAnError) {
