@@ -288,8 +288,7 @@ TrackResult Tracker::track(const cv::Mat& input) const {
     return Eigen::Vector2d(p - (l.head<2>().dot(p) + l.z()) / den * dir);
   };
   const Eigen::Vector2d mid = 0.5 * (hit(fine[0], best_mean, perp) + hit(fine[1], best_mean, perp));
-  // March along the axis over the gradient of chroma; E′ is the strongest rising edge beyond the
-  // grey region's end.
+  // E′: the strongest chroma rise along the axis within 4 px of the grey region's far end.
   double s_end = -1e300;
   for (const cv::Point& p : pts) s_end = std::max(s_end, a_dir.dot(Eigen::Vector2d(p.x, p.y) - mid));
   const double h = 0.25;

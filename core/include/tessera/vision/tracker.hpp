@@ -37,7 +37,7 @@ struct TrackerParams {
   double min_elongation = 2.5;     // length / width of the shaft region
   double cone_rad = 0.2;           // Hough restriction around the direction to t̃′
   double canny_low = 15, canny_high = 45;
-  FeatureNoise noise;              // for the fused estimator's weights (set from the fit if 0)
+  FeatureNoise noise{0, 0};        // fused estimator's weights; a 0 entry is taken from the edge fits
 };
 
 enum class TrackStatus { kFound, kBlankFrame, kNoTool, kEndOn, kTipOutOfView, kEdgesNotFound };
