@@ -110,14 +110,8 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/rigid)
                INCLUDES ${BULLET_INCLUDE_DIRS} ${urdfdom_INCLUDE_DIRS})
 endif()
 
-# world: composes a scene's components into a running simulation; it alone depends on every model area.
-set(TESSERA_WORLD_DEPS tessera_scene tessera_sim tessera_tissue tessera_collide tessera_fluid)
-foreach(optional rigid render vision)
-  if(TARGET tessera_${optional})
-    list(APPEND TESSERA_WORLD_DEPS tessera_${optional})
-  endif()
-endforeach()
-tessera_area(world DEPS ${TESSERA_WORLD_DEPS})
+# world: composes a scene's components into a running simulation.
+tessera_area(world DEPS tessera_scene tessera_sim tessera_tissue tessera_collide tessera_fluid)
 
 # An executable whose file is `output` and whose CMake target is `target` (the two differ for tools
 # and nodes, whose file names may equal a library target's, e.g. the tessera_sim node).
