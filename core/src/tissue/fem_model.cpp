@@ -7,6 +7,7 @@
 #include <map>
 
 #include "tessera/common/error.hpp"
+#include "tessera/mesh/quality.hpp"
 #include "tessera/mesh/surface.hpp"
 
 namespace tessera::tissue {
@@ -49,11 +50,9 @@ FemModel FemModel::build(const mesh::TetMesh& mesh_in, const FemSpec& spec_in) {
   if (!spec.gravity_m_s2.allFinite()) fail("gravity must be finite", "gravity_m_s2");
 
   const int nc = mesh_in.num_nodes(), nt = mesh_in.num_tets();
-  if (nt == 0) fail("mesh has no tetrahedra", "mesh");
-  if (!mesh_in.positions_m.allFinite()) fail("mesh has non-finite node positions", "mesh");
-  for (int e = 0; e < nt; ++e)
-    for (int a = 0; a < 4; ++a)
-      if (mesh_in.tets(a, e) < 0 || mesh_in.tets(a, e) >= nc) fail("tet references a missing node", "mesh", e);
+  // Structure, finiteness, orientation, degeneracy and manifoldness; FEM-specific thresholds
+  // (min_volume_m3, min_quality) are checked per element below.
+  mesh::validate(mesh_in, "mesh");
 
   // Nodes: corners, then (order 2) one node per unique edge at its midpoint.
   const int nn = spec.element_order == 1 ? 4 : 10;
@@ -102,7 +101,6 @@ FemModel FemModel::build(const mesh::TetMesh& mesh_in, const FemSpec& spec_in) {
     for (const auto& ed : kEdges)
       l2 += (mesh_in.positions_m.col(mesh_in.tets(ed[0], e)) - mesh_in.positions_m.col(mesh_in.tets(ed[1], e))).squaredNorm();
     const double lrms = std::sqrt(l2 / 6.0);
-    if (!(V > 0.0)) fail("tetrahedron is inverted or flat (rest volume " + std::to_string(V) + " m^3)", "mesh", e);
     if (V <= spec.min_volume_m3) fail("tetrahedron volume " + std::to_string(V) + " m^3 is below min_volume_m3", "mesh", e);
     const double quality = 6.0 * std::sqrt(2.0) * V / (lrms * lrms * lrms);
     if (quality < spec.min_quality)
