@@ -58,6 +58,23 @@ void general_element(const FemModel& m, int e, const Eigen::Matrix3Xd& x, bool w
   }
 }
 
+// Evaluates element e of the general path and scatters its forces (and, with Kv, its stiffness
+// blocks) into the global arrays. Returns false, leaving them untouched, if the element is invalid.
+template <int NN>
+bool scatter_general_element(const FemModel& m, int e, const Eigen::Matrix3Xd& x, const solve::BlockPattern& pat,
+                             double* Kv, Eigen::Matrix3Xd& force_N, double& energy, bool& inverted) {
+  Eigen::Matrix<double, 3, NN> fe;
+  Eigen::Matrix<double, 3 * NN, 3 * NN> Ke;
+  bool valid;
+  general_element<NN>(m, e, x, Kv != nullptr, fe, Ke, energy, inverted, valid);
+  if (!valid) return false;
+  for (int a = 0; a < NN; ++a) force_N.col(m.elements(a, e)) += fe.col(a);
+  if (Kv)
+    for (int a = 0; a < NN; ++a)
+      for (int b = 0; b < NN; ++b) pat.add_block(Kv, pat.block_base(e, a, b), m.elements(b, e), Ke.template block<3, 3>(3 * a, 3 * b));
+  return true;
+}
+
 // Factorises A; if it is not positive definite (a hyperelastic tangent can be indefinite far from
 // rest), retries with A + τ·mean(diag A)·I for τ = 1e-8, 1e-6, …, 1 (Levenberg–Marquardt-style
 // regularisation, Nocedal & Wright, Numerical Optimization, §3.4); the Newton iteration then still
@@ -240,33 +257,12 @@ void FemBody::evaluate_into(const Eigen::Matrix3Xd& x, bool with_stiffness, FemE
         continue;
       }
       double ee;
-      bool inv, valid;
-      if (nn == 4) {
-        Eigen::Matrix<double, 3, 4> fe;
-        Eigen::Matrix<double, 12, 12> Ke;
-        general_element<4>(m, e, x, Kv != nullptr, fe, Ke, ee, inv, valid);
-        if (!valid) {
-          invalid = std::min(invalid, e);
-          continue;
-        }
-        for (int a = 0; a < 4; ++a) out.elastic_force_N.col(m.elements(a, e)) += fe.col(a);
-        if (Kv)
-          for (int a = 0; a < 4; ++a)
-            for (int b = 0; b < 4; ++b)
-              pat.add_block(Kv, pat.block_base(e, a, b), m.elements(b, e), Ke.block<3, 3>(3 * a, 3 * b));
-      } else {
-        Eigen::Matrix<double, 3, 10> fe;
-        Eigen::Matrix<double, 30, 30> Ke;
-        general_element<10>(m, e, x, Kv != nullptr, fe, Ke, ee, inv, valid);
-        if (!valid) {
-          invalid = std::min(invalid, e);
-          continue;
-        }
-        for (int a = 0; a < 10; ++a) out.elastic_force_N.col(m.elements(a, e)) += fe.col(a);
-        if (Kv)
-          for (int a = 0; a < 10; ++a)
-            for (int b = 0; b < 10; ++b)
-              pat.add_block(Kv, pat.block_base(e, a, b), m.elements(b, e), Ke.block<3, 3>(3 * a, 3 * b));
+      bool inv;
+      const bool valid = nn == 4 ? scatter_general_element<4>(m, e, x, pat, Kv, out.elastic_force_N, ee, inv)
+                                 : scatter_general_element<10>(m, e, x, pat, Kv, out.elastic_force_N, ee, inv);
+      if (!valid) {
+        invalid = std::min(invalid, e);
+        continue;
       }
       energy += ee;
       if (inv) ++inverted;
