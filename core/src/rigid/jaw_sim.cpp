@@ -24,6 +24,11 @@ Eigen::Quaterniond exp_map(const Eigen::Vector3d& w) {
   return Eigen::Quaterniond(Eigen::AngleAxisd(angle, w / angle));
 }
 
+// Inertia tensor about the centre of mass in world axes, I_w = R diag(I_principal) Rᵀ.
+Eigen::Matrix3d world_inertia(const Body& b, const Eigen::Matrix3d& R) {
+  return R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose();
+}
+
 }  // namespace
 
 Solver parse_solver(const std::string& name, const std::string& field) {
@@ -382,8 +387,7 @@ struct BulletBackend : JawSimulator::Backend, ConstraintKinematics {
       const Eigen::Matrix3d R = st.orientation.toRotationMatrix();
       // Viscous body damping −c_t v and −c_r ω (spec §6), c_t = m r_t, c_r = r_r I_w.
       force[i] -= b.mass_kg * b.linear_damping_per_s * st.velocity_m_per_s;
-      torque[i] -= b.angular_damping_per_s * (R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose() *
-                                              st.angular_velocity_rad_per_s);
+      torque[i] -= b.angular_damping_per_s * (world_inertia(b, R) * st.angular_velocity_rad_per_s);
       bodies[i]->applyCentralForce(bt(force[i]));
       bodies[i]->applyTorque(bt(torque[i]));
     }
@@ -440,7 +444,7 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
       const Body& b = m.bodies[dyn[j]];
       const BodyState& st = s.bodies[dyn[j]];
       const Eigen::Matrix3d R = st.orientation.toRotationMatrix();
-      const Eigen::Matrix3d Iw = R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose();
+      const Eigen::Matrix3d Iw = world_inertia(b, R);
       const Eigen::Vector3d w = st.angular_velocity_rad_per_s;
       f.segment<3>(6 * j) = force[dyn[j]] + b.mass_kg * m.gravity_m_per_s2 - b.mass_kg * b.linear_damping_per_s * st.velocity_m_per_s;
       f.segment<3>(6 * j + 3) = torque[dyn[j]] - w.cross(Iw * w) - b.angular_damping_per_s * (Iw * w);
@@ -580,7 +584,7 @@ struct ImplicitBackend : JawSimulator::Backend, ConstraintKinematics {
       const Body& b = m.bodies[dyn[j]];
       const BodyState& st = s.bodies[dyn[j]];
       const Eigen::Matrix3d R = st.orientation.toRotationMatrix();
-      const Eigen::Matrix3d Iw = R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose();
+      const Eigen::Matrix3d Iw = world_inertia(b, R);
       const Eigen::Vector3d w = st.angular_velocity_rad_per_s;
       M.block<3, 3>(6 * j, 6 * j) = b.mass_kg * Eigen::Matrix3d::Identity();
       M.block<3, 3>(6 * j + 3, 6 * j + 3) = Iw;
