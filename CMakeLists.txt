@@ -80,23 +80,28 @@ tessera_area(common)
 tessera_area(mesh   DEPS tessera_common)
 tessera_area(scene  DEPS tessera_common yaml-cpp)
 tessera_area(sim    DEPS tessera_common)
-tessera_area(solve  DEPS tessera_common)
+# CHOLMOD (SuiteSparse, Debian's libsuitesparse-dev) through Eigen's CholmodSupport: its supernodal
+# Cholesky is the fast direct solver (dense BLAS kernels on the supernodes).
+find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(CHOLMOD_LIBRARY cholmod REQUIRED)
+tessera_area(solve  DEPS tessera_common ${CHOLMOD_LIBRARY} INCLUDES ${CHOLMOD_INCLUDE_DIR})
 tessera_area(tissue DEPS tessera_mesh tessera_solve tessera_scene)
 tessera_area(fluid  DEPS tessera_mesh tessera_sim tessera_scene)
 tessera_area(muscle DEPS tessera_common tessera_scene)
 find_package(fcl REQUIRED)   # imported target `fcl` (pkg-config's flags would force -std=c++11)
 tessera_area(collide DEPS tessera_mesh tessera_scene tessera_tissue fcl)
+# The core uses only OpenCV's core and imgproc (libopencv-dev, ~700 MB, is needed only by the ROS
+# build's cv_bridge); Debian ships no CMake config or .pc for that subset, so it is linked by name.
+find_path(OPENCV_INCLUDE_DIR opencv2/imgproc.hpp PATH_SUFFIXES opencv4 REQUIRED)
+find_library(OPENCV_CORE_LIBRARY opencv_core REQUIRED)
+find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/render)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)   # no CMake config ships for OSMesa
-  tessera_area(render DEPS tessera_mesh tessera_scene PkgConfig::OSMESA PNG::PNG)
+  tessera_area(render DEPS tessera_mesh tessera_scene PkgConfig::OSMESA PNG::PNG
+               ${OPENCV_IMGPROC_LIBRARY} ${OPENCV_CORE_LIBRARY} INCLUDES ${OPENCV_INCLUDE_DIR})
 endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/vision)
-  # Only OpenCV's core and imgproc are installed (libopencv-dev would add ~700 MB); Debian ships no
-  # CMake config or .pc for that subset, so the library is linked by name.
-  find_path(OPENCV_INCLUDE_DIR opencv2/imgproc.hpp PATH_SUFFIXES opencv4 REQUIRED)
-  find_library(OPENCV_CORE_LIBRARY opencv_core REQUIRED)
-  find_library(OPENCV_IMGPROC_LIBRARY opencv_imgproc REQUIRED)
   set(_vision_deps tessera_mesh tessera_scene ${OPENCV_IMGPROC_LIBRARY} ${OPENCV_CORE_LIBRARY})
   if(TARGET tessera_render)
     list(APPEND _vision_deps tessera_render)

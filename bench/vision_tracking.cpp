@@ -17,7 +17,6 @@
 #include <cstring>
 #include <fstream>
 #include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -97,6 +96,7 @@ int main(int argc, char** argv) {
   spec.board_normal = Eigen::Vector3d(std::sin(M_PI / 6), 0, -std::cos(M_PI / 6));
   spec.board_centre_m = Eigen::Vector3d(0, 0, 0.12);
   render::LapScene scene(spec);
+  scene.renderer().set_sensor({blur, noise, 11});  // the renderer's defocus blur and sensor noise
   vision::TrackerParams tp;
   tp.camera = spec.camera;
   tp.trocar_camera_m = scene.trocar_camera_m();
@@ -141,18 +141,8 @@ int main(int argc, char** argv) {
         const double t = board_t - (0.025 + 0.015 * walk.z()) / std::abs(n.dot(ray));
         scene.set_tool(render::trocar_state_for_tip(spec.T_world_trocar, t * ray, 6.0 * gauss(rng)));
       }
-      const render::Frame frame = scene.render();
-      cv::Mat img(frame.height_px, frame.width_px, CV_8UC3, const_cast<std::uint8_t*>(frame.rgb.data()));
-      img = img.clone();
-      if (blur > 0) cv::GaussianBlur(img, img, {0, 0}, blur);
-      if (noise > 0) {
-        cv::Mat nz(img.size(), CV_16SC3);
-        cv::randn(nz, 0, noise);
-        cv::Mat wide;
-        img.convertTo(wide, CV_16SC3);
-        wide += nz;
-        wide.convertTo(img, CV_8UC3);
-      }
+      render::Frame frame = scene.render();
+      const cv::Mat img(frame.height_px, frame.width_px, CV_8UC3, frame.rgb.data());
       const double t0 = thread_cpu_s();
       const vision::TrackResult r = tracker.track(img);
       track_seconds += thread_cpu_s() - t0;

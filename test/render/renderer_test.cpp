@@ -1,5 +1,5 @@
 // Renderer: pixel-exact coverage, metric depth against analytic ray-plane depth, instance ids,
-// the spotlight's Phong radiance, lens distortion, PNG output. All headless (OSMesa).
+// the spotlight's Phong radiance, lens distortion, sensor blur and noise, PNG output. All headless (OSMesa).
 #include <gtest/gtest.h>
 #include <png.h>
 
@@ -157,6 +157,67 @@ TEST(Renderer, DeformingSurfaceUpdatesDepth) {
   Eigen::Matrix3Xd bad = q.positions_m;
   bad(0, 0) = NAN;
   EXPECT_THROW(r.set_mesh_positions(id, bad), tessera::Error);
+}
+
+// Unlit flat albedo (ambient 1, no spot): colour = albedo exactly, so the sensor stages are seen alone.
+void make_unlit(Renderer& r) {
+  Lighting flat;
+  flat.ambient = 1.0f;
+  flat.reference_distance_m = 0.0f;  // spot attenuation (d_ref/d)² = 0
+  r.set_lighting(flat);
+}
+
+TEST(Renderer, DefocusBlurOfAStepIsTheGaussianEdgeProfile) {
+  // A vertical edge between pixel columns 160 and 161 (at u = 160.5) blurred by a Gaussian PSF of SD σ:
+  // I(u) = I₀ Φ((160.5 − u)/σ), Φ the standard normal CDF.
+  const CameraModel cam = small_camera();
+  Renderer r(cam);
+  make_unlit(r);
+  Material m;
+  m.albedo_rgb = {0.8f, 0.8f, 0.8f};
+  const double z = 0.1;
+  r.add_mesh(quad(at_pixel(cam, -50, -50, z), at_pixel(cam, 160.5, -50, z) - at_pixel(cam, -50, -50, z),
+                  at_pixel(cam, -50, 300, z) - at_pixel(cam, -50, -50, z)),
+             m);
+  const double i0 = std::lround(0.8 * 255);
+  EXPECT_EQ(r.render().rgb[3 * (120 * 320 + 160)], i0);
+  EXPECT_EQ(r.render().rgb[3 * (120 * 320 + 161)], 0);
+  const double sigma = 1.7;
+  r.set_sensor({sigma, 0, 1});
+  const Frame f = r.render();
+  double worst = 0;
+  for (int u = 150; u <= 171; ++u) {
+    const double expected = i0 * 0.5 * std::erfc((u - 160.5) / (sigma * std::sqrt(2.0)));
+    worst = std::max(worst, std::abs(f.rgb[3 * f.index(u, 120)] - expected));
+  }
+  EXPECT_LT(worst, 2.0);  // 0.5 level of 8-bit rounding plus OpenCV's sampled kernel (< 0.75 % of I₀)
+  EXPECT_THROW(r.set_sensor({-1, 0, 1}), tessera::Error);
+  EXPECT_THROW(r.set_sensor({0, NAN, 1}), tessera::Error);
+}
+
+TEST(Renderer, SensorNoiseHasItsSdAndRepeatsWithItsSeed) {
+  const CameraModel cam = small_camera();
+  Renderer r(cam);
+  make_unlit(r);
+  Material m;
+  m.albedo_rgb = {0.5f, 0.4f, 0.6f};  // mid-range: no saturation at ±5σ
+  r.add_mesh(quad({-0.3, -0.3, 0.1}, {0.6, 0, 0}, {0, 0.6, 0}), m);
+  const Frame clean = r.render();
+  const double sigma = 4.0;
+  r.set_sensor({0, sigma, 42});
+  const Frame a = r.render(), b = r.render();
+  double sum = 0, sum2 = 0;
+  for (std::size_t i = 0; i < a.rgb.size(); ++i) {
+    const double d = double(a.rgb[i]) - clean.rgb[i];
+    sum += d, sum2 += d * d;
+  }
+  const double n = a.rgb.size(), mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  EXPECT_NEAR(mean, 0.0, 0.05);
+  EXPECT_NEAR(sd, std::sqrt(sigma * sigma + 1.0 / 12), 0.03 * sigma);  // rounding adds 1/12 level²
+  EXPECT_NE(a.rgb, b.rgb);          // a new draw each frame
+  r.set_sensor({0, sigma, 42});
+  EXPECT_EQ(r.render().rgb, a.rgb);  // the same sequence from the same seed
+  EXPECT_EQ(r.render().depth_m, clean.depth_m);  // ground truth is untouched
 }
 
 TEST(Renderer, PngRoundTrip) {

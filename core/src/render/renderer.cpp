@@ -6,6 +6,9 @@
 #include <GL/glext.h>
 #include <png.h>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -122,6 +125,8 @@ struct Renderer::Impl {
   CameraModel camera;
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
   Lighting lighting;
+  SensorModel sensor;
+  cv::RNG rng{1};
   double near_m = 0.002, far_m = 5.0;
   OSMesaContext context = nullptr;
   std::vector<std::uint8_t> dummy_buffer = std::vector<std::uint8_t>(4 * 4 * 4);
@@ -259,6 +264,15 @@ void Renderer::set_camera_pose(const Eigen::Isometry3d& T_world_camera) {
 }
 
 void Renderer::set_lighting(const Lighting& lighting) { impl_->lighting = lighting; }
+
+void Renderer::set_sensor(const SensorModel& sensor) {
+  if (!(sensor.defocus_sigma_px >= 0 && sensor.defocus_sigma_px <= 20))
+    fail("defocus blur SD must be in [0, 20] px", "sensor.defocus_sigma_px");
+  if (!(sensor.noise_sd_levels >= 0 && std::isfinite(sensor.noise_sd_levels)))
+    fail("noise SD must be finite and >= 0", "sensor.noise_sd_levels");
+  impl_->sensor = sensor;
+  impl_->rng = cv::RNG(sensor.seed);
+}
 
 void Renderer::set_clip_range(double near_m, double far_m) {
   if (!(near_m > 0 && far_m > near_m && std::isfinite(far_m)))
@@ -420,6 +434,16 @@ Frame Renderer::render() {
       f.depth_m[o] = z[g];
       f.instance[o] = id[g];
     }
+  cv::Mat img(f.height_px, f.width_px, CV_8UC3, f.rgb.data());  // wraps f.rgb, edited in place
+  if (s.sensor.defocus_sigma_px > 0) cv::GaussianBlur(img, img, {0, 0}, s.sensor.defocus_sigma_px);
+  if (s.sensor.noise_sd_levels > 0) {
+    cv::Mat noisy(img.size(), CV_32FC3);
+    s.rng.fill(noisy, cv::RNG::NORMAL, 0.0, s.sensor.noise_sd_levels);
+    cv::Mat sum;
+    img.convertTo(sum, CV_32FC3);
+    sum += noisy;
+    sum.convertTo(img, CV_8UC3);  // rounds and saturates to [0, 255]
+  }
   return f;
 }
 

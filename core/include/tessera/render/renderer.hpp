@@ -13,7 +13,7 @@
 // with d the distance from the tip and θ the angle off the optical axis. Lens distortion is applied
 // exactly: the pinhole image is rendered on a canvas that covers every ideal pixel the distorted
 // image needs, then resampled through CameraModel::undistort_pixel (bilinear for colour, nearest for
-// depth and id).
+// depth and id). Last, the sensor (SensorModel) blurs and adds noise to the colour image only.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -47,6 +47,21 @@ struct Lighting {
   float spot_exponent = 2.0f;
 };
 
+// Image formation after the optics, applied to the colour image (depth and instance stay exact):
+//  1. defocus blur: a Gaussian point-spread function of SD defocus_sigma_px, uniform over the image
+//     (the circle of confusion of a thin lens, blur diameter c = A f |z − z_f| / (z (z_f − f)), is
+//     taken as constant: the endoscope's working range is small against its depth of field; the
+//     Gaussian is the usual PSF model, Pentland, IEEE PAMI 9 (1987) eq. 2);
+//  2. sensor noise: additive zero-mean Gaussian of SD noise_sd_levels (8-bit levels) per channel,
+//     rounded and saturated to [0, 255], drawn from cv::RNG seeded with `seed` when the model is set
+//     (so a frame sequence is reproducible).
+// 0 turns a stage off. Blur and noise come from OpenCV (imgproc GaussianBlur, core RNG).
+struct SensorModel {
+  double defocus_sigma_px = 0;
+  double noise_sd_levels = 0;
+  std::uint64_t seed = 1;
+};
+
 struct Frame {
   int width_px = 0, height_px = 0;
   std::vector<std::uint8_t> rgb;       // 3 bytes per pixel, top row first
@@ -66,6 +81,8 @@ class Renderer {
   void set_camera(const CameraModel& camera);
   void set_camera_pose(const Eigen::Isometry3d& T_world_camera);
   void set_lighting(const Lighting& lighting);
+  // Error (field "sensor.<name>") on a negative or non-finite value, or a blur over 20 px.
+  void set_sensor(const SensorModel& sensor);
   void set_clip_range(double near_m, double far_m);
 
   // Adds a triangle mesh (positions in its own frame, metres) and returns its id (1, 2, ...).
