@@ -180,6 +180,15 @@ membranes:   # axial strands F = k (l - l0) + c dl/dt, l0 = reference length (sp
     cricotracheal_posterior_oblique: {a: {body: cricoid, point_m: [0.008, 0.002, -0.142]}, b: {body: sternum, point_m: [0.008, -0.012, -0.157]}, stiffness_N_per_m: 20000}
     cricotracheal_lateral: {a: {body: cricoid, point_m: [0.010, 0.010, -0.141]}, b: {body: sternum, point_m: [0.024, 0.010, -0.155]}, stiffness_N_per_m: 20000}
     cricothyroid_ligament: {a: {body: thyroid, point_m: [0.004, 0.027, -0.124]}, b: {body: cricoid, point_m: [0.004, 0.020, -0.131]}, stiffness_N_per_m: 20000}
+ligaments:   # tension-only strands: slack up to slack_ratio x their reference length l_ref, then F = k (l - l0) + c dl/dt
+  # Posterior capsule and superior retrodiscal lamina of each TMJ, tympanic plate behind the fossa to the back of the
+  # condyle (l_ref = 6 mm): slack in the fossa, taut after about 9 mm of translation down the eminence, so they bound
+  # the forward condylar excursion (normal protrusive and opening translation about 10-15 mm). Without them the
+  # only limit was the end of the openers' force-length window (13 mm ILP protrusion, 22 mm condylar travel in
+  # wide gape). slack_ratio 2.1 is calibrated (protrusion 9 mm, wide gape 36 mm); k = 5000 N/m: stiffer
+  # capsules (10 000 N/m) let Bullet's explicit force path at 0.5 ms sub-steps break the left-right symmetry.
+  tmj_capsule: {a: {body: skull, point_m: [0.050, -0.008, 0.002]}, b: {body: mandible, point_m: [0.050, -0.002, 0.000]},
+                stiffness_N_per_m: 5000, damping_Ns_per_m: 0.1, slack_ratio: 2.1}
 groups:   # functional groups (spec §5.3), space-separated muscle names; every pair name (AT) is a group too
   closers: "AT MT PT SM DM MP"
   openers: "AD AM PM ILP"

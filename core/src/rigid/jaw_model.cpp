@@ -257,9 +257,9 @@ JawModel load_jaw_model(const std::filesystem::path& urdf_file, const std::files
   for (const std::string& name : strands.keys()) {
     const scene::Params s = strands.child(name);
     Strand r{"r_" + name, attachment(s, "a"), attachment(s, "b"), s.number("stiffness_N_per_m", k, scene::Range::positive()),
-             s.number("damping_Ns_per_m", c, scene::Range::non_negative()), 0.0};
+             s.number("damping_Ns_per_m", c, scene::Range::non_negative()), 0.0, false};
     s.finish();
-    Strand l{"l_" + name, mirror(r.a), mirror(r.b), r.stiffness_N_per_m, r.damping_Ns_per_m, 0.0};
+    Strand l{"l_" + name, mirror(r.a), mirror(r.b), r.stiffness_N_per_m, r.damping_Ns_per_m, 0.0, false};
     for (Strand* st : {&r, &l}) {
       st->rest_length_m = (st->a.point_body_m - st->b.point_body_m).norm();
       if (!(st->rest_length_m > 1e-6)) strands.fail(name, "strand end points coincide");
@@ -269,6 +269,25 @@ JawModel load_jaw_model(const std::filesystem::path& urdf_file, const std::files
     }
   }
   membranes.finish();
+  // Ligaments: tension-only strands, slack until stretched to slack_ratio × their reference length.
+  if (root_p.has("ligaments")) {
+    const scene::Params ligaments = root_p.child("ligaments");
+    for (const std::string& name : ligaments.keys()) {
+      const scene::Params s = ligaments.child(name);
+      Strand r{"r_" + name, attachment(s, "a"), attachment(s, "b"), s.number("stiffness_N_per_m", scene::Range::positive()),
+               s.number("damping_Ns_per_m", 0.0, scene::Range::non_negative()), 0.0, true};
+      const double slack_ratio = s.number("slack_ratio", scene::Range::closed(1.0, 5.0));
+      s.finish();
+      Strand l{"l_" + name, mirror(r.a), mirror(r.b), r.stiffness_N_per_m, r.damping_Ns_per_m, 0.0, true};
+      for (Strand* st : {&r, &l}) {
+        st->rest_length_m = slack_ratio * (st->a.point_body_m - st->b.point_body_m).norm();
+        if (!(st->rest_length_m > 1e-6)) ligaments.fail(name, "ligament end points coincide");
+        st->a = to_body(st->a);
+        st->b = to_body(st->b);
+        model.strands.push_back(*st);
+      }
+    }
+  }
 
   const scene::Params groups = root_p.child("groups");
   for (const std::string& name : groups.keys()) {

@@ -607,6 +607,7 @@ struct ImplicitBackend : JawSimulator::Backend, ConstraintKinematics {
     }
     for (std::size_t i = 0; i < m.strands.size(); ++i) {
       const Strand& st = m.strands[i];
+      if (st.tension_only && sim.strand_forces_N_[i] <= 0.0) continue;  // slack ligament: no stiffness
       add_element(s, st.a, st.b, sim.strand_forces_N_[i], st.stiffness_N_per_m, st.damping_Ns_per_m, K, D);
     }
     const Eigen::MatrixXd A = M - h * D - h * h * K;
@@ -835,6 +836,7 @@ double JawSimulator::mechanical_energy_J() const {
   }
   for (const Strand& st : model_.strands) {
     const double l = (point_world(st.a) - point_world(st.b)).norm();
+    if (st.tension_only && l <= st.rest_length_m) continue;
     e += 0.5 * st.stiffness_N_per_m * (l - st.rest_length_m) * (l - st.rest_length_m);
   }
   return e;
@@ -889,8 +891,9 @@ void JawSimulator::force_elements(const JawState& s, std::vector<Eigen::Vector3d
     const double l = (a - b).norm();
     if (!(l > 1e-9)) continue;
     const Eigen::Vector3d e = (a - b) / l;
-    const double F = st.stiffness_N_per_m * (l - st.rest_length_m) +
-                     st.damping_Ns_per_m * e.dot(world_velocity(st.a) - world_velocity(st.b));
+    double F = st.stiffness_N_per_m * (l - st.rest_length_m) +
+               st.damping_Ns_per_m * e.dot(world_velocity(st.a) - world_velocity(st.b));
+    if (st.tension_only) F = l > st.rest_length_m ? std::max(0.0, F) : 0.0;  // a slack ligament carries nothing
     strand_forces_N_[i] = F;
     apply(st.a, a, -F * e);
     apply(st.b, b, F * e);

@@ -10,4 +10,4 @@ passive_scale:
 excitation:
   closers: [0, 0.0004]
   openers: [0.3, 0, 0.4, 1.0]
-  hyoid_depressors: [0.3, 0, 0.4, 0.3]
+  hyoid_depressors: [0.3, 0, 0.4, 1.0]   # full: with the TMJ capsules limiting translation, 30 % gave 29 mm

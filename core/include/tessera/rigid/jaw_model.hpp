@@ -44,10 +44,13 @@ struct MuscleElement {
   muscle::MuscleParams params;
 };
 
+// Axial spring between two body points, F = k (l − l₀) + c l̇ (spec §4). A ligament is tension-only and
+// slack below its rest (slack) length l₀: F = max(0, k (l − l₀) + c l̇) for l > l₀, else 0.
 struct Strand {
   std::string name;
   Attachment a, b;
   double stiffness_N_per_m = 0.0, damping_Ns_per_m = 0.0, rest_length_m = 0.0;
+  bool tension_only = false;
 };
 
 // n̂ᵀ(c − o) = 0 (bilateral) or ≥ 0 (unilateral) for the body point c; plane fixed in the skull (spec §3.1-3.2).
@@ -71,7 +74,7 @@ struct JawModel {
   std::vector<Body> bodies;
   std::vector<MuscleElement> muscles;
   std::vector<muscle::Group> groups;  // functional groups and bilateral pairs, as muscle indices
-  std::vector<Strand> strands;
+  std::vector<Strand> strands;        // membrane strands, then ligaments (tension_only)
   std::vector<PlaneConstraint> planes;
   std::vector<Hinge> hinges;
   Eigen::Vector3d gravity_m_per_s2{0.0, 0.0, -9.81};  // world frame (head upright)
