@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   // "tongue": the 3600-tet procedural tongue (tongue.hpp), task A, h = 10 ms (paper: 100 ms per step).
   std::vector<std::string> sizes = {"8", "tongue", "12", "16"};
   if (!quick) sizes = {"8", "tongue", "12", "16", "20", "32"};
-  std::vector<std::string> solvers = {"ldlt", "cg", "cg_jacobi", "cg_ichol"};
+  std::vector<std::string> solvers = solve::solver_names();
   if (!cells_only.empty()) sizes = {cells_only};
   if (!solver_only.empty()) solvers = {solver_only};
   bench::Sweep sweep("tissue_speed", {{"cells", sizes}, {"solver", solvers}}, "-");

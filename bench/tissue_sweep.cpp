@@ -88,13 +88,14 @@ int main(int argc, char** argv) {
                                     {"element_order", {"1", "2"}},
                                     {"cells", cells},
                                     {"dt_s", full ? std::vector<std::string>{"0.01", "0.02", "0.04"} : std::vector<std::string>{"0.01", "0.04"}},
-                                    {"solver", full ? std::vector<std::string>{"ldlt", "cg_jacobi", "cg_ichol"} : std::vector<std::string>{"ldlt", "cg_jacobi"}},
+                                    {"solver", full ? solve::solver_names() : std::vector<std::string>{"cholmod", "cg_jacobi", "cg_lagged"}},
                                     {"tolerance", full ? std::vector<std::string>{"1e-6", "1e-4"} : std::vector<std::string>{"1e-6"}}};
   bench::Sweep sweep("cantilever", knobs, "relative");
   sweep.run([&](const bench::Config& c) {
     bench::PointResult r;
-    // The tolerance knob only matters for CG; the direct solver is run once.
-    if (c.at("solver") == "ldlt" && c.at("tolerance") != knobs.back().values.front()) {
+    // The tolerance knob only matters for CG; the direct solvers are run once.
+    const bool direct = c.at("solver") == "ldlt" || c.at("solver") == "cholmod";
+    if (direct && c.at("tolerance") != knobs.back().values.front()) {
       r.skip = true;
       return r;
     }

@@ -97,8 +97,54 @@ TEST(LinearSolver, EveryKindMatchesDenseCholesky) {
     const ts::SolveReport r = s.solve(b, x);
     EXPECT_LT((x - ref).norm(), 1e-8 * ref.norm()) << name;
     EXPECT_LE(r.residual, 1e-10) << name;
-    if (name == "ldlt") EXPECT_EQ(r.iterations, 1);
+    if (name == "ldlt" || name == "cholmod") {
+      EXPECT_EQ(r.iterations, 1);
+    }
   }
+}
+
+// cg_lagged keeps the factor of an earlier matrix while it preconditions well (a slightly changed
+// matrix: a few iterations, no refactorisation) and refactorises after a solve that needed more
+// than refresh_iterations; every solve is still exact to the CG tolerance.
+TEST(LinearSolver, LaggedFactorIsKeptWhileItPaysAndRefreshedWhenItStops) {
+  const Eigen::MatrixXi el = chain_elements();
+  const ts::BlockPattern p(12, el);
+  ts::SparseMatrix A;
+  Eigen::MatrixXd D;
+  assemble(p, el, A, D);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(36, -1.0, 2.0);
+  ts::SolverOptions o;
+  o.kind = ts::SolverKind::kCgLagged;
+  o.tolerance = 1e-10;
+  o.refresh_iterations = 4;
+  ts::LinearSolver s(o);
+  s.analyze(A);
+  auto solve_with = [&](const ts::SparseMatrix& M, const Eigen::MatrixXd& Md) {
+    s.factorize(M);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(36);
+    const ts::SolveReport r = s.solve(b, x);
+    const Eigen::VectorXd ref = Md.llt().solve(b);
+    EXPECT_LT((x - ref).norm(), 1e-8 * ref.norm());
+    return r.iterations;
+  };
+  EXPECT_LE(solve_with(A, D), 1);  // the exact factor of A itself
+  EXPECT_EQ(s.factorizations(), 1);
+  // 0.1 % change of every value: the old factor is a near-exact preconditioner.
+  ts::SparseMatrix A1 = A * 1.001;
+  const Eigen::MatrixXd D1 = D * 1.001;
+  EXPECT_LE(solve_with(A1, D1), 4);
+  EXPECT_EQ(s.factorizations(), 1);
+  // Stiffen half of the diagonal 100-fold: the old factor needs many iterations, so it is refreshed.
+  ts::SparseMatrix A2 = A;
+  Eigen::MatrixXd D2 = D;
+  for (int i = 0; i < 36; i += 2) {
+    A2.coeffRef(i, i) *= 100.0;
+    D2(i, i) *= 100.0;
+  }
+  EXPECT_GT(solve_with(A2, D2), 4);
+  EXPECT_EQ(s.factorizations(), 1);
+  EXPECT_LE(solve_with(A2, D2), 1);  // refactorised at this factorize()
+  EXPECT_EQ(s.factorizations(), 2);
 }
 
 TEST(LinearSolver, IndefiniteMatrixIsAnError) {
@@ -108,8 +154,12 @@ TEST(LinearSolver, IndefiniteMatrixIsAnError) {
   Eigen::MatrixXd D;
   assemble(p, el, A, D);
   A.coeffRef(5, 5) = -1e6;
-  ts::LinearSolver s;
-  s.analyze(A);
-  EXPECT_THROW(s.factorize(A), tessera::Error);
+  for (const auto kind : {ts::SolverKind::kLdlt, ts::SolverKind::kCholmod, ts::SolverKind::kCgLagged}) {
+    ts::SolverOptions o;
+    o.kind = kind;
+    ts::LinearSolver s(o);
+    s.analyze(A);
+    EXPECT_THROW(s.factorize(A), tessera::Error) << ts::solver_name(kind);
+  }
   EXPECT_THROW(ts::solver_kind("pardiso"), tessera::Error);
 }

@@ -10,7 +10,8 @@
 //   Dirichlet  fixed_below_z_m: nodes with z <= value; fixed_box: {min_m: [..], max_m: [..]}
 //   stepping   integrator: implicit_euler|symplectic_euler, newton_iterations >= 1 (default 1),
 //              newton_tolerance > 0, implicit_fibres: bool
-//   solver     solver: ldlt|cg|cg_jacobi|cg_ichol, tolerance > 0 (1e-6), max_iterations >= 1 (1000)
+//   solver     solver: ldlt|cholmod|cg|cg_jacobi|cg_ichol|cg_lagged (solve/linear_solver.hpp), tolerance > 0
+//              (1e-6), max_iterations >= 1 (1000), refresh_iterations >= 1 (8, cg_lagged only)
 #include "tessera/tissue/factory.hpp"
 
 #include "tessera/common/error.hpp"
@@ -104,6 +105,7 @@ std::unique_ptr<DeformableBody> make_tissue(const std::string& type, const scene
   opt.solver.kind = solve::solver_kind(p.choice("solver", solve::solver_names(), "ldlt"));
   opt.solver.tolerance = p.number("tolerance", 1e-6, Range::positive());
   opt.solver.max_iterations = p.integer("max_iterations", 1000, Range::closed(1, 1e8));
+  opt.solver.refresh_iterations = p.integer("refresh_iterations", 8, Range::closed(1, 1e8));
   p.finish();
 
   try {

@@ -3,9 +3,15 @@
 // The pattern of A is analysed once (analyze) and reused: factorize() then only redoes the numeric
 // work when A's values change (every implicit step). Kinds:
 //   ldlt          Eigen::SimplicialLDLT (AMD ordering), checks that every pivot is positive (SPD);
+//   cholmod       CHOLMOD's supernodal Cholesky L Lᵀ (SuiteSparse, via Eigen::CholmodSupernodalLLT):
+//                 the same factor as ldlt, computed with dense BLAS kernels on supernodes;
 //   cg            conjugate gradient, no preconditioner (the tongue paper's solver);
 //   cg_jacobi     CG with the diagonal (Jacobi) preconditioner;
-//   cg_ichol      CG with incomplete Cholesky (Eigen::IncompleteCholesky, AMD ordering).
+//   cg_ichol      CG with incomplete Cholesky (Eigen::IncompleteCholesky, AMD ordering);
+//   cg_lagged     CG preconditioned by an exact CHOLMOD factor of an earlier A. Successive implicit
+//                 matrices of a stiffness-warped body differ only by the element rotations, so an old
+//                 factor stays a near-perfect preconditioner; it is refreshed (refactorised at the
+//                 next factorize()) when a solve needs more than refresh_iterations iterations.
 // CG uses both triangles of A (Lower|Upper) and warm-starts from the x passed in; it stops at
 // ||r|| / ||b|| <= tolerance or after max_iterations.
 #pragma once
@@ -19,9 +25,9 @@
 
 namespace tessera::solve {
 
-enum class SolverKind { kLdlt, kCg, kCgJacobi, kCgIncompleteCholesky };
+enum class SolverKind { kLdlt, kCholmod, kCg, kCgJacobi, kCgIncompleteCholesky, kCgLagged };
 
-// "ldlt", "cg", "cg_jacobi", "cg_ichol".
+// "ldlt", "cholmod", "cg", "cg_jacobi", "cg_ichol", "cg_lagged".
 const std::vector<std::string>& solver_names();
 SolverKind solver_kind(const std::string& name);  // throws Error for an unknown name
 std::string solver_name(SolverKind kind);
@@ -30,11 +36,12 @@ struct SolverOptions {
   SolverKind kind = SolverKind::kLdlt;
   double tolerance = 1e-6;   // relative residual, iterative kinds
   int max_iterations = 1000; // iterative kinds
+  int refresh_iterations = 8; // cg_lagged: refactorise after a solve that needed more iterations
 };
 
 struct SolveReport {
-  int iterations = 0;     // 1 for the direct solver
-  double residual = 0.0;  // ||A x - b|| / ||b|| (estimated by CG, exact for LDLT)
+  int iterations = 0;     // 1 for the direct solvers
+  double residual = 0.0;  // ||A x - b|| / ||b|| (estimated by CG, exact for the direct solvers)
 };
 
 class LinearSolver {
@@ -54,6 +61,8 @@ class LinearSolver {
   // Solves with the last factorised A. `x` is the initial guess on entry (CG), the solution on exit.
   // Throws Error if the result is not finite.
   SolveReport solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  // Numeric factorisations done so far (every factorize() for ldlt/cholmod; refreshes for cg_lagged).
+  int factorizations() const;
 
  private:
   struct Impl;
