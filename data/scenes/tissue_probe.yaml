@@ -30,8 +30,9 @@ components:
   contact:
     type: node_penalty
     rate: haptic
-    # The contact force is explicit in the tissue step (computed from the last main step's positions),
-    # so it is stable only while sqrt(k/m_node) * dt_main < 2; with ~8e-5 kg surface nodes and
-    # dt = 2 ms that bounds k well below 80 N/m per node.
-    stiffness_N_m: 20
-    damping_N_s_m: 0.01
+    # The contact force and its linearisation k n nᵀ, c n nᵀ per node go into the implicit tissue step,
+    # so the penalty may be stiff: at 2000 N/m per node the penalty is ~100x stiffer than the block
+    # under the probe (2 E* a ≈ 60 N/m for a 4 mm press), so the probe penetrates the surface by
+    # well under 0.1 mm while the tissue yields by millimetres.
+    stiffness_N_m: 2000
+    damping_N_s_m: 0.05

@@ -12,6 +12,9 @@ void compute_penalty_contact(const PenaltyContactModel& model, const ToolModel& 
   out->torque_on_tool_world_Nm.setZero();
   out->num_contacts = 0;
   out->max_penetration_m = 0.0;
+  out->contact_nodes.clear();
+  out->node_stiffness_N_m.clear();
+  out->node_damping_N_s_m.clear();
   const Eigen::Vector3d origin = tool_state.T_world_tool.translation();
   for (const int i : surface_nodes) {
     const Eigen::Vector3d x = positions_m.col(i);
@@ -22,6 +25,12 @@ void compute_penalty_contact(const PenaltyContactModel& model, const ToolModel& 
     const double v_rel_n = (velocities_m_s.col(i) - point_velocity(tool_state, x)).dot(n);
     const double magnitude = std::max(0.0, model.stiffness_N_m * penetration - model.damping_N_s_m * v_rel_n);
     const Eigen::Vector3d f = magnitude * n;
+    if (magnitude > 0.0) {  // the clamp (no adhesion) has zero derivative
+      const Eigen::Matrix3d nn = n * n.transpose();
+      out->contact_nodes.push_back(i);
+      out->node_stiffness_N_m.push_back(model.stiffness_N_m * nn);
+      out->node_damping_N_s_m.push_back(model.damping_N_s_m * nn);
+    }
     out->node_force_N.col(i) = f;
     out->force_on_tool_world_N -= f;
     out->torque_on_tool_world_Nm += (x - origin).cross(-f);

@@ -139,6 +139,9 @@ void FemBody::reset() {
   state_.positions_m = model_.rest_positions_m;
   state_.velocities_m_s = Eigen::Matrix3Xd::Zero(3, n);
   state_.external_force_N = Eigen::Matrix3Xd::Zero(3, n);
+  state_.external_nodes.clear();
+  state_.external_stiffness_N_m.clear();
+  state_.external_damping_N_s_m.clear();
   state_.fixed_target_m = model_.rest_positions_m;
   state_.activation_N = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model_.muscle_names.size()));
   state_.time_s = 0.0;
@@ -151,6 +154,20 @@ void FemBody::set_external_forces(const Eigen::Matrix3Xd& force_N) {
   for (int i = 0; i < force_N.cols(); ++i)
     if (!force_N.col(i).allFinite()) fail("external force is not finite", "external_force_N", i);
   state_.external_force_N = force_N;
+}
+
+void FemBody::set_external_stiffness(const std::vector<int>& nodes, const std::vector<Eigen::Matrix3d>& stiffness_N_m,
+                                     const std::vector<Eigen::Matrix3d>& damping_N_s_m) {
+  if (stiffness_N_m.size() != nodes.size() || damping_N_s_m.size() != nodes.size())
+    fail("external stiffness and damping need one block per listed node", "external_stiffness_N_m");
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    if (nodes[k] < 0 || nodes[k] >= model_.num_nodes()) fail("external stiffness node out of range", "external_nodes", nodes[k]);
+    if (!stiffness_N_m[k].allFinite() || !damping_N_s_m[k].allFinite())
+      fail("external stiffness or damping is not finite", "external_stiffness_N_m", nodes[k]);
+  }
+  state_.external_nodes = nodes;
+  state_.external_stiffness_N_m = stiffness_N_m;
+  state_.external_damping_N_s_m = damping_N_s_m;
 }
 
 void FemBody::set_state(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xd& velocities_m_s) {
@@ -311,6 +328,19 @@ StepReport FemBody::step(double dt_s) {
   StepReport report;
 
   if (options_.integrator == Integrator::kSymplecticEuler) {
+    // The external force is explicit here: refuse a node whose linearised spring-damper alone breaks
+    // the symplectic Euler bound h²k/m + 2hc/m < 4 (Jury criterion of ẋ⁺ = ẋ + h(−kx − cẋ)/m, x⁺ = x + hẋ⁺).
+    for (std::size_t k = 0; k < state_.external_nodes.size(); ++k) {
+      const int i = state_.external_nodes[k];
+      const double kmax = state_.external_stiffness_N_m[k].cwiseAbs().rowwise().sum().maxCoeff();  // ≥ λ_max
+      const double cmax = state_.external_damping_N_s_m[k].cwiseAbs().rowwise().sum().maxCoeff();
+      const double bound = (h * h * kmax + 2.0 * h * cmax) / m.mass_kg(i);
+      if (bound >= 4.0)
+        fail("external (contact) stiffness " + std::to_string(kmax) + " N/m at a node of mass " + std::to_string(m.mass_kg(i)) +
+                 " kg breaks the symplectic Euler bound h^2 k/m + 2 h c/m < 4 (value " + std::to_string(bound) +
+                 "): use implicit_euler, a smaller time step or a softer contact",
+             "external_stiffness_N_m", i);
+    }
     FemEvaluation ev = evaluate(state_.positions_m, beta > 0.0);
     if (ev.invalid_element >= 0) fail("element inverted (J <= 0): the hyperelastic law is undefined", "positions_m", ev.invalid_element);
     Eigen::Matrix3Xd f = ev.elastic_force_N + ev.fibre_force_N + m.gravity_force_N + state_.external_force_N -
@@ -360,8 +390,14 @@ StepReport FemBody::step(double dt_s) {
     if (k == 0 && options_.newton_iterations > 1) w.K0 = w.K;
     const solve::SparseMatrix& K0m = options_.newton_iterations > 1 ? w.K0 : w.K;
     // g = M(y − v0) + h(αM y + βK₀ y) − h f(x_k)
+    // Linearised external force at this iterate: f_ext − hK_ext y − D_ext (y − ẋ^i).
+    Eigen::Matrix3Xd f_ext = state_.external_force_N;
+    for (std::size_t q = 0; q < state_.external_nodes.size(); ++q) {
+      const int i = state_.external_nodes[q];
+      f_ext.col(i) -= h * (state_.external_stiffness_N_m[q] * y.col(i)) + state_.external_damping_N_s_m[q] * (y.col(i) - v0.col(i));
+    }
     Eigen::Matrix3Xd g = (y - v0) * m.mass_kg.asDiagonal() + h * alpha * y * m.mass_kg.asDiagonal() -
-                         h * (ev.elastic_force_N + ev.fibre_force_N + m.gravity_force_N + state_.external_force_N);
+                         h * (ev.elastic_force_N + ev.fibre_force_N + m.gravity_force_N + f_ext);
     if (beta > 0.0 && k > 0) flat(g) += h * beta * (K0m * flat(y));  // y = 0 at k = 0
     double gnorm = 0.0;
     for (int jf = 0; jf < nf; ++jf) gnorm += g(red.free_dofs[jf]) * g(red.free_dofs[jf]);
@@ -380,6 +416,11 @@ StepReport FemBody::step(double dt_s) {
     for (int p = 0; p < nnz; ++p) S[p] = cK0 * K0[p] + cK * K[p] + cF * Kf[p];
     for (int i = 0; i < n; ++i)
       for (int q = 0; q < 3; ++q) S[m.diagonal_slot[3 * i + q]] += (1.0 + h * alpha) * m.mass_kg(i);
+    for (std::size_t q = 0; q < state_.external_nodes.size(); ++q) {
+      const int i = state_.external_nodes[q];
+      m.pattern.add_block(S, m.pattern.pair_base(i, i), i,
+                          h * h * state_.external_stiffness_N_m[q] + h * state_.external_damping_N_s_m[q]);
+    }
     Eigen::Matrix3Xd coupling = Eigen::Matrix3Xd::Zero(3, n);
     if (k == 0 && yc.cwiseAbs().maxCoeff() > 0.0) flat(coupling) = w.S * flat(yc);
     for (int jf = 0; jf < nf; ++jf) {

@@ -150,7 +150,13 @@ void Simulation::update_fluid(double dt_s) {
   }
 }
 
-void Simulation::apply_tissue_forces() { tissue_->set_external_forces(contact_result_.node_force_N + fluid_force_N_); }
+// The contact's linearisation goes with its forces, so the implicit tissue step treats the contact
+// stiffness implicitly (stable at any k; the fluid's wall pressure stays explicit).
+void Simulation::apply_tissue_forces() {
+  tissue_->set_external_forces(contact_result_.node_force_N + fluid_force_N_);
+  tissue_->set_external_stiffness(contact_result_.contact_nodes, contact_result_.node_stiffness_N_m,
+                                  contact_result_.node_damping_N_s_m);
+}
 
 std::uint64_t Simulation::state_hash() const {
   sim::StateHasher h;

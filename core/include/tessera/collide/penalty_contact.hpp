@@ -7,6 +7,10 @@
 // origin o. This is the classic penalty method (e.g. Teschner et al. 2005, "Collision detection for
 // deformable objects", §contact response); its stiffness k is per node, so the contact stiffness
 // seen by the tool grows with the number of nodes in contact (refine the surface to converge it).
+// Its linearisation per contact node, K_i = −∂f_i/∂x_i = k n_i n_iᵀ and D_i = −∂f_i/∂ẋ_i = c n_i n_iᵀ,
+// is what an implicit tissue step needs to stay stable at a stiff k (DeformableBody::
+// set_external_stiffness); the curvature term k p_i ∂n_i/∂x_i, smaller by p_i / (tool radius), is left
+// out (it is not positive definite and would only matter at penetrations comparable to the radius).
 #pragma once
 
 #include <Eigen/Core>
@@ -27,6 +31,9 @@ struct ContactResult {
   Eigen::Vector3d torque_on_tool_world_Nm = Eigen::Vector3d::Zero();  // about the tool origin
   int num_contacts = 0;
   double max_penetration_m = 0.0;
+  // Linearisation at the nodes that carry a force (order of surface_nodes).
+  std::vector<int> contact_nodes;
+  std::vector<Eigen::Matrix3d> node_stiffness_N_m, node_damping_N_s_m;
 };
 
 // Evaluates the contact for the listed surface nodes; `out` is resized to the node count.

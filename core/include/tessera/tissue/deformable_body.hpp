@@ -40,6 +40,15 @@ class DeformableBody {
 
   // External nodal forces [N], 3 × num_nodes, held until replaced (contact, fluid pressure, grasp).
   virtual void set_external_forces(const Eigen::Matrix3Xd& force_N) = 0;
+  // Linearisation of those forces at the current state, for the listed nodes (contact): over the
+  // next step node i sees f_i − K_i (x_i − x_i⁰) − D_i (ẋ_i − ẋ_i⁰), with 3×3 blocks
+  // K_i = −∂f_i/∂x_i [N/m] and D_i = −∂f_i/∂ẋ_i [N·s/m] (symmetric, ≥ 0). An implicit integrator puts
+  // them in its system matrix (tongue paper eq. 3: external forces linearised like the elastic ones),
+  // so a stiff contact stays stable; an explicit one must refuse blocks beyond its stability bound.
+  // Held until replaced (an empty list clears them); reset() clears them. Sizes that differ, a node
+  // out of range or a non-finite block are an Error naming the node.
+  virtual void set_external_stiffness(const std::vector<int>& nodes, const std::vector<Eigen::Matrix3d>& stiffness_N_m,
+                                      const std::vector<Eigen::Matrix3d>& damping_N_s_m) = 0;
 
   // Boundary surface: triangles index into surface_nodes(), whose entries are node indices.
   virtual const Eigen::Matrix3Xi& surface_triangles() const = 0;

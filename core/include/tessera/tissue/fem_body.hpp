@@ -8,6 +8,8 @@
 // the stiffness at x^i; K and F_m are re-evaluated each iteration. F_m (the fibre Jacobian, eq. 2
 // differentiated) can be left out of the matrix to reproduce the paper's explicit-fibre stability limit.
 // Dirichlet nodes follow their targets: ẏ_c = (target_c − x_c)/h enters as A_fc ẏ_c on the right side.
+// A linearised external force f_ext(x^i + hy, y) = f_ext − hK_ext y − D_ext(y − ẋ^i) (contact,
+// set_external_stiffness) adds h²K_ext + hD_ext to the matrix and is evaluated at y in g.
 // Symplectic Euler: ẋ⁺ = ẋ + h M⁻¹(f(x) − Cẋ), x⁺ = x + hẋ⁺ (stable for h < 2/ω_max only).
 #pragma once
 
@@ -34,6 +36,9 @@ struct FemState {
   Eigen::Matrix3Xd positions_m;
   Eigen::Matrix3Xd velocities_m_s;
   Eigen::Matrix3Xd external_force_N;
+  // Its linearisation (set_external_stiffness): listed nodes and their K_i, D_i blocks.
+  std::vector<int> external_nodes;
+  std::vector<Eigen::Matrix3d> external_stiffness_N_m, external_damping_N_s_m;
   Eigen::Matrix3Xd fixed_target_m;  // where Dirichlet nodes go at the next step (rest by default)
   Eigen::VectorXd activation_N;     // per muscle, ≥ 0
   double time_s = 0.0;
@@ -65,6 +70,10 @@ class FemBody : public DeformableBody {
   const Eigen::Matrix3Xd& velocities_m_s() const override { return state_.velocities_m_s; }
   const mesh::TetMesh& rest_mesh() const override { return model_.mesh; }
   void set_external_forces(const Eigen::Matrix3Xd& force_N) override;
+  // Implicit Euler adds h²K_i + hD_i to the system matrix; symplectic Euler refuses a node with
+  // h²λ_max(K_i)/m_i + 2hλ_max(D_i)/m_i ≥ 4 (the single damped oscillator's bound, so necessary only).
+  void set_external_stiffness(const std::vector<int>& nodes, const std::vector<Eigen::Matrix3d>& stiffness_N_m,
+                              const std::vector<Eigen::Matrix3d>& damping_N_s_m) override;
   const Eigen::Matrix3Xi& surface_triangles() const override { return model_.surface_triangles; }
   const std::vector<int>& surface_nodes() const override { return model_.surface_nodes; }
   double kinetic_energy_J() const override;
