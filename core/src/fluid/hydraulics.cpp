@@ -25,6 +25,13 @@ void validate(const HydraulicsModel& m) {
   require(m.max_cavity_pressure_Pa > 0, "max_cavity_pressure_Pa", "must be positive");
 }
 
+void validate(const HydraulicsInput& c) {
+  require(c.inflow_open >= 0 && c.inflow_open <= 1, "inflow_open", "valve opening must be in [0, 1]");
+  require(c.outflow_open >= 0 && c.outflow_open <= 1, "outflow_open", "valve opening must be in [0, 1]");
+  require(c.pump_pressure_Pa >= 0 && std::isfinite(c.pump_pressure_Pa), "pump_pressure_Pa",
+          "pump pressure must be >= 0 and finite");
+}
+
 double pressure_time_constant_s(const HydraulicsModel& m, const HydraulicsInput& in) {
   const double g = in.inflow_open / m.inflow_resistance_Pa_s_m3 + in.outflow_open / m.outflow_resistance_Pa_s_m3 +
                    m.leak_conductance_m3_Pa_s;

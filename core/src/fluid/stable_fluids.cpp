@@ -1056,15 +1056,18 @@ void StableFluids::reset() {
 }
 
 void StableFluids::set_valves(double inflow_open, double outflow_open) {
-  require(inflow_open >= 0 && inflow_open <= 1, "inflow_open", "valve opening must be in [0, 1]");
-  require(outflow_open >= 0 && outflow_open <= 1, "outflow_open", "valve opening must be in [0, 1]");
-  state_.commands.inflow_open = inflow_open;
-  state_.commands.outflow_open = outflow_open;
+  HydraulicsInput c = state_.commands;
+  c.inflow_open = inflow_open;
+  c.outflow_open = outflow_open;
+  validate(c);
+  state_.commands = c;
 }
 
 void StableFluids::set_pump_pressure_Pa(double p) {
-  require(p >= 0 && std::isfinite(p), "pump_pressure_Pa", "pump pressure must be >= 0 and finite");
-  state_.commands.pump_pressure_Pa = p;
+  HydraulicsInput c = state_.commands;
+  c.pump_pressure_Pa = p;
+  validate(c);
+  state_.commands = c;
 }
 
 void StableFluids::set_scope_tip(const Eigen::Isometry3d& T) {

@@ -25,6 +25,7 @@ Simulation::Simulation(scene::SceneFile scene, const Registry& registry)
       fluid_wall_from_tissue_ = spec.params.choice("cavity_wall", {"domain", "tissue"}, "domain") == "tissue";
       if (fluid_wall_from_tissue_ && !tissue_) spec.params.fail("cavity_wall", "cavity_wall: tissue needs a tissue component");
       fluid_ = registry.build<fluid::DistensionFluid>(spec, context);
+      fluid_commands_ = fluid_->commands();
       if (fluid_wall_from_tissue_) cavity_ = fluid::cavity_surface(tissue_->rest_mesh());
     } else {
       spec.params.fail("type", "the '" + spec.slot + "' slot is not available in this build");
@@ -46,10 +47,10 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
     const bool steps_fluid = fluid_ && scene_.find("fluid")->rate_group == g.name;
     if (g.name != "main" && !steps_tissue && !steps_tool && !steps_contact && !steps_fluid) continue;
     const int id = scheduler->add_group(
-        g.name, g.rate_Hz, [this, steps_tissue, steps_tool, steps_contact, steps_fluid](sim::TimeNs, double dt_s) {
+        g.name, g.rate_Hz, [this, steps_tissue, steps_tool, steps_contact, steps_fluid](sim::TimeNs t_ns, double dt_s) {
           if (steps_tool) update_tool(dt_s);
           if (steps_contact) update_contact();
-          if (steps_fluid) update_fluid(dt_s);
+          if (steps_fluid) update_fluid(t_ns, dt_s);
           if (steps_tissue) tissue_->step(dt_s);
         });
     if (g.name == "main") scheduler->set_main_group(id);
@@ -57,7 +58,8 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
   return scheduler;
 }
 
-Simulation::~Simulation() = default;
+// The fluid thread goes first: its step reads the engine, which the other members outlive.
+Simulation::~Simulation() { fluid_thread_.reset(); }
 
 void Simulation::step(int n_main_steps) { scheduler_->step(n_main_steps); }
 
@@ -76,18 +78,54 @@ void Simulation::reset() {
   contact_result_ = collide::ContactResult{};
   if (tissue_) contact_result_.node_force_N.setZero(3, tissue_->positions_m().cols());
   if (fluid_) {
+    wait_fluid();
+    fluid_pending_.reset();
     fluid_->reset();
-    fluid_report_ = fluid::FluidStepReport{};
+    fluid_commands_ = fluid_->commands();
+    fluid_posted_until_s_ = 0.0;
+    fluid_stats_ = FluidHandOverStats{};
+    fluid_outputs_ = FluidOutputs{};
+    fluid_outputs_.commands = fluid_commands_;
+    fluid_outputs_.hydraulics = fluid_->hydraulics();
+    fluid_outputs_.cavity_volume_m3 = fluid_->cavity_volume_m3();
+    fluid_outputs_.particle_positions_m = fluid_->particle_positions_m();
+    fluid_outputs_.particle_blood.setZero(fluid_outputs_.particle_positions_m.cols());
   }
   if (tissue_) fluid_force_N_.setZero(3, tissue_->positions_m().cols());
 }
 
 void Simulation::command_valves(double inflow_open, double outflow_open) {
-  if (fluid_) fluid_->set_valves(inflow_open, outflow_open);
+  fluid::HydraulicsInput c = fluid_commands_;
+  c.inflow_open = inflow_open;
+  c.outflow_open = outflow_open;
+  fluid::validate(c);
+  fluid_commands_ = c;
 }
 
 void Simulation::command_pump_pressure(double pressure_Pa) {
-  if (fluid_) fluid_->set_pump_pressure_Pa(pressure_Pa);
+  fluid::HydraulicsInput c = fluid_commands_;
+  c.pump_pressure_Pa = pressure_Pa;
+  fluid::validate(c);
+  fluid_commands_ = c;
+}
+
+void Simulation::set_fluid_threading(FluidThreading threading) {
+  if (!fluid_ || threading == fluid_threading_) {
+    fluid_threading_ = threading;
+    return;
+  }
+  if (fluid_thread_ && fluid_thread_->in_flight()) fluid_pending_ = fluid_thread_->take();
+  fluid_threading_ = threading;
+  if (threading == FluidThreading::kInline) {
+    fluid_thread_.reset();
+  } else if (!fluid_thread_) {
+    fluid_thread_ = std::make_unique<sim::AsyncStep<FluidInputs, FluidOutputs>>(
+        [this](const FluidInputs& in) { return step_fluid(in); });
+  }
+}
+
+void Simulation::wait_fluid() {
+  if (fluid_thread_ && fluid_thread_->in_flight()) fluid_pending_ = fluid_thread_->take();
 }
 
 void Simulation::command_tool_pose(const Eigen::Isometry3d& T_world_tool) {
@@ -132,20 +170,65 @@ void Simulation::update_contact() {
   apply_tissue_forces();
 }
 
-// The fluid sees the deformed cavity wall and the scope tip, steps, and loads the wall with its
-// pressure (forces held until the next fluid step).
-void Simulation::update_fluid(double dt_s) {
-  if (tool_) fluid_->set_scope_tip(tool_state_.T_world_tool);
-  Eigen::Matrix3Xd wall_m;
-  if (fluid_wall_from_tissue_) {
-    wall_m = tissue_->positions_m()(Eigen::all, cavity_.nodes);
-    fluid_->set_wall(wall_m, cavity_.mesh.triangles, tissue_->velocities_m_s()(Eigen::all, cavity_.nodes));
+// Fluid tick k: hand over the outputs of step k − 1, then post step k with the inputs as they are
+// now (see the header). A real-time tick whose step in flight is not done changes nothing.
+void Simulation::update_fluid(sim::TimeNs t_ns, double dt_s) {
+  if (fluid_thread_ && fluid_thread_->in_flight()) {
+    if (fluid_threading_ == FluidThreading::kRealTime && !fluid_thread_->ready()) {
+      ++fluid_stats_.skipped_ticks;
+      return;
+    }
+    fluid_pending_ = fluid_thread_->take();
   }
-  fluid_report_ = fluid_->step(dt_s);
+  if (fluid_pending_) {
+    take_fluid_outputs(std::move(*fluid_pending_));
+    fluid_pending_.reset();
+  }
+  FluidInputs in;
+  const double end_s = sim::ns_to_seconds(t_ns) + dt_s;
+  in.dt_s = end_s - fluid_posted_until_s_;  // > dt_s only after skipped real-time ticks
+  fluid_posted_until_s_ = end_s;
+  in.commands = fluid_commands_;
+  if (tool_) in.T_world_tip = tool_state_.T_world_tool;
   if (fluid_wall_from_tissue_) {
-    const Eigen::Matrix3Xd f = fluid_->wall_forces_N(wall_m, cavity_.mesh.triangles);
+    in.wall_m = tissue_->positions_m()(Eigen::all, cavity_.nodes);
+    in.wall_velocity_m_s = tissue_->velocities_m_s()(Eigen::all, cavity_.nodes);
+  }
+  ++fluid_stats_.steps_posted;
+  if (fluid_thread_)
+    fluid_thread_->post(std::move(in));
+  else
+    fluid_pending_ = step_fluid(in);
+}
+
+// One fluid step on its inputs; touches only the engine (it runs on the fluid thread when threaded).
+FluidOutputs Simulation::step_fluid(const FluidInputs& in) {
+  fluid_->set_valves(in.commands.inflow_open, in.commands.outflow_open);
+  fluid_->set_pump_pressure_Pa(in.commands.pump_pressure_Pa);
+  if (in.T_world_tip) fluid_->set_scope_tip(*in.T_world_tip);
+  if (fluid_wall_from_tissue_) fluid_->set_wall(in.wall_m, cavity_.mesh.triangles, in.wall_velocity_m_s);
+  FluidOutputs out;
+  out.report = fluid_->step(in.dt_s);
+  out.time_s = fluid_->time_s();
+  out.commands = fluid_->commands();
+  out.hydraulics = fluid_->hydraulics();
+  out.cavity_volume_m3 = fluid_->cavity_volume_m3();
+  out.particle_positions_m = fluid_->particle_positions_m();
+  out.particle_blood.resize(out.particle_positions_m.cols());
+  for (Eigen::Index i = 0; i < out.particle_positions_m.cols(); ++i)
+    out.particle_blood[i] = fluid_->blood_concentration(out.particle_positions_m.col(i));
+  out.slice = fluid_->slice(fluid::SliceField::kSpeed, 1, fluid_->grid().ny() / 2);
+  if (fluid_wall_from_tissue_) out.wall_force_N = fluid_->wall_forces_N(in.wall_m, cavity_.mesh.triangles);
+  return out;
+}
+
+// The main loop's side of the hand-over: the outputs become visible and load the wall.
+void Simulation::take_fluid_outputs(FluidOutputs out) {
+  fluid_outputs_ = std::move(out);
+  ++fluid_stats_.steps_taken;
+  if (fluid_wall_from_tissue_) {
     fluid_force_N_.setZero();
-    fluid_force_N_(Eigen::all, cavity_.nodes) = f;
+    fluid_force_N_(Eigen::all, cavity_.nodes) = fluid_outputs_.wall_force_N;
     apply_tissue_forces();
   }
 }
@@ -170,9 +253,9 @@ std::uint64_t Simulation::state_hash() const {
   h.add(contact_result_.node_force_N);
   h.add(contact_result_.force_on_tool_world_N);
   if (fluid_) {
-    h.add(fluid_->time_s());
-    h.add(fluid_->hydraulics().cavity_pressure_Pa);
-    h.add(fluid_->particle_positions_m());
+    h.add(fluid_outputs_.time_s);
+    h.add(fluid_outputs_.hydraulics.cavity_pressure_Pa);
+    h.add(fluid_outputs_.particle_positions_m);
     h.add(fluid_force_N_);
   }
   return h.digest();

@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "tessera/fluid/grid.hpp"
 #include "tessera/fluid/hydraulics.hpp"
 #include "tessera/mesh/tet_mesh.hpp"
 
@@ -64,6 +65,7 @@ class DistensionFluid {
   // Fluid at rest, initial pressure, no blood, particles at their seeds, time 0.
   virtual void reset() = 0;
   virtual double time_s() const = 0;
+  virtual const Grid& grid() const = 0;
 
   // --- commands --------------------------------------------------------------------------------
   // Valve openings in [0, 1] and pump pressure ≥ 0 [Pa]; out-of-range values throw tessera::Error.

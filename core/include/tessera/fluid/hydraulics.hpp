@@ -42,6 +42,9 @@ struct HydraulicsState {
 
 // Checks the model (positive resistances and compliance, finite values); throws tessera::Error.
 void validate(const HydraulicsModel& model);
+// Checks device commands: valve openings in [0, 1], pump pressure finite and >= 0 (NaN fails);
+// throws tessera::Error naming the field.
+void validate(const HydraulicsInput& commands);
 // Advances the state by dt_s; appends a warning when the cavity pressure leaves the model's range or
 // the pump runs against two closed valves.
 HydraulicsState step_hydraulics(const HydraulicsModel& model, const HydraulicsState& state,

@@ -131,6 +131,7 @@ class StableFluids final : public DistensionFluid {
   FluidStepReport step(double dt_s) override;
   void reset() override;
   double time_s() const override { return state_.time_s; }
+  const Grid& grid() const override { return model_.grid; }
 
   void set_valves(double inflow_open, double outflow_open) override;
   void set_pump_pressure_Pa(double pressure_Pa) override;

@@ -10,6 +10,16 @@
 // contact update sees the tissue state of the previous main step, and the main step then consumes
 // the contact forces of this tick). Everything is deterministic in lock-step mode: the same scene and
 // the same tool commands give bit-identical states (state_hash()).
+//
+// The fluid engine hands over at its ticks (spec §2.3, the Flow Engine's Rendezvous): at fluid tick
+// k the main loop first takes the outputs of step k − 1 (cavity pressure, wall forces, particles,
+// slice), which become what the main loop sees (fluid_outputs()) and the wall load of the tissue,
+// then posts the inputs of step k (commands, scope tip, deformed wall as they are at tick k). So a
+// step's outputs are visible from the end of its step, as with sim::HandOver. FluidThreading picks
+// where step k runs: inline at its tick, or on the fluid's own thread while the main loop goes on
+// (lock-step: the next tick waits for it, results bit-identical to inline; real time: the next
+// tick never waits — if the step is not done, the hand-over is skipped, the main loop keeps the
+// last outputs, and the next posted step covers the skipped time).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -23,6 +33,7 @@
 #include "tessera/fluid/distension_fluid.hpp"
 #include "tessera/fluid/voxelize.hpp"
 #include "tessera/scene/scene_file.hpp"
+#include "tessera/sim/async_step.hpp"
 #include "tessera/sim/scheduler.hpp"
 #include "tessera/tissue/deformable_body.hpp"
 #include "tessera/world/registry.hpp"
@@ -58,6 +69,36 @@ struct ToolWrench {
   double max_penetration_m = 0.0;
 };
 
+enum class FluidThreading { kInline, kLockStep, kRealTime };
+
+// What the main loop hands the fluid engine at a fluid tick.
+struct FluidInputs {
+  double dt_s = 0.0;
+  fluid::HydraulicsInput commands;
+  std::optional<Eigen::Isometry3d> T_world_tip;  // the tool's pose, when the scene has a tool
+  Eigen::Matrix3Xd wall_m, wall_velocity_m_s;    // cavity wall nodes (cavity_wall: tissue only)
+};
+
+// What a fluid step hands back: the state at the end of that step.
+struct FluidOutputs {
+  double time_s = 0.0;                  // fluid time of this state (0 before the first hand-over)
+  fluid::HydraulicsInput commands;      // the commands the step ran with
+  fluid::HydraulicsState hydraulics;    // cavity pressure and flows
+  double cavity_volume_m3 = 0.0;
+  fluid::FluidStepReport report;
+  Eigen::Matrix3Xd particle_positions_m;
+  Eigen::VectorXd particle_blood;       // blood concentration at each particle
+  fluid::SliceImage slice;              // speed [m/s] on the grid's mid-plane normal to y
+  Eigen::Matrix3Xd wall_force_N;        // per cavity-wall node (cavity_wall: tissue only)
+};
+
+// Fluid hand-over counts (tick counts, not timings).
+struct FluidHandOverStats {
+  std::int64_t steps_posted = 0;
+  std::int64_t steps_taken = 0;
+  std::int64_t skipped_ticks = 0;       // real time: ticks at which the step in flight was not done
+};
+
 class Simulation {
  public:
   Simulation(scene::SceneFile scene, const Registry& registry);
@@ -78,11 +119,23 @@ class Simulation {
   const collide::ToolState& tool_state() const;
   ToolWrench tool_wrench() const;
 
-  // Distension fluid commands (forwarded; out-of-range values throw Error). No effect without fluid.
+  // Distension fluid commands, used from the next fluid tick on (out-of-range or non-finite values
+  // throw Error and change nothing). No effect without fluid.
   void command_valves(double inflow_open, double outflow_open);
   void command_pump_pressure(double pressure_Pa);
+  bool has_fluid() const { return fluid_ != nullptr; }
+  const fluid::HydraulicsInput& fluid_commands() const { return fluid_commands_; }
+  // What the main loop sees of the fluid: the outputs of the last step handed over.
+  const FluidOutputs& fluid_outputs() const { return fluid_outputs_; }
+  // The engine itself (nullptr without fluid); while a step is in flight on the fluid thread it may
+  // be read only after wait_fluid().
   const fluid::DistensionFluid* fluid() const { return fluid_.get(); }
-  const fluid::FluidStepReport& last_fluid_report() const { return fluid_report_; }
+  // Switches where fluid steps run; a step in flight is finished first and handed over as usual.
+  void set_fluid_threading(FluidThreading threading);
+  FluidThreading fluid_threading() const { return fluid_threading_; }
+  // Waits until no fluid step is in flight (its output is still handed over at the next tick).
+  void wait_fluid();
+  const FluidHandOverStats& fluid_hand_over() const { return fluid_stats_; }
 
   tissue::DeformableBody* tissue() { return tissue_.get(); }
   const tissue::DeformableBody* tissue() const { return tissue_.get(); }
@@ -96,7 +149,9 @@ class Simulation {
   std::unique_ptr<sim::Scheduler> make_scheduler();
   void update_tool(double dt_s);
   void update_contact();
-  void update_fluid(double dt_s);
+  void update_fluid(sim::TimeNs t_ns, double dt_s);
+  FluidOutputs step_fluid(const FluidInputs& in);
+  void take_fluid_outputs(FluidOutputs out);
   void apply_tissue_forces();
 
   scene::SceneFile scene_;
@@ -107,7 +162,13 @@ class Simulation {
   std::unique_ptr<fluid::DistensionFluid> fluid_;
   bool fluid_wall_from_tissue_ = false;
   fluid::CavitySurface cavity_;          // tissue cavity surface (nodes index the tissue mesh)
-  fluid::FluidStepReport fluid_report_;
+  fluid::HydraulicsInput fluid_commands_;
+  FluidThreading fluid_threading_ = FluidThreading::kInline;
+  std::optional<FluidOutputs> fluid_pending_;  // inline: done, handed over at the next tick
+  std::unique_ptr<sim::AsyncStep<FluidInputs, FluidOutputs>> fluid_thread_;
+  double fluid_posted_until_s_ = 0.0;    // fluid time at the end of the last posted step
+  FluidOutputs fluid_outputs_;
+  FluidHandOverStats fluid_stats_;
   Eigen::Matrix3Xd fluid_force_N_;       // wall pressure forces per tissue node
 
   Eigen::Isometry3d T_world_tool_command_ = Eigen::Isometry3d::Identity();
