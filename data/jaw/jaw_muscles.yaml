@@ -15,6 +15,7 @@ tmj:
   incline_deg: 40      # condylar planes inclined downward-forward from the horizontal (spec §11)
 bite:
   tilt_deg: 10         # occlusal plane, rising posteriorly (spec §11)
+  molar_xy_m: [0.024, 0.052]   # lower first-molar mesiobuccal cusp (right; mirrored), on the occlusal plane
 damping:               # body viscous damping rates c/m [1/s] (spec §6 c_t, c_r)
   mandible: {linear_per_s: 40, angular_per_s: 40}
   hyoid: {linear_per_s: 60, angular_per_s: 60}

@@ -62,6 +62,44 @@ TEST(JawTasks, ClosingStopsRigidlyAtTheBitePlane) {
   EXPECT_GT(high.bite_force_N, 2.0 * low.bite_force_N);
 }
 
+TEST(JawTasks, DentalContactStopsEveryToothPointAndSplitsTheBiteForce) {
+  // N-point dental contact (spec §3.2-3.3): the mid-incisor and the left/right first-molar points, each a
+  // unilateral row against the occlusal plane. Closing at 20 % closer drive: no point penetrates beyond
+  // 0.05 mm in any solver; where the MLCP is solved exactly (Bullet Dantzig/Lemke with its regularising
+  // CFM, and the implicit scheme) the two molars carry equal shares and, since the closers insert behind
+  // the dental arch, together more than the incisor.
+  std::vector<int> dental;
+  for (std::size_t k = 0; k < model().planes.size(); ++k)
+    if (model().planes[k].name.rfind("bite", 0) == 0) dental.push_back(static_cast<int>(k));
+  ASSERT_EQ(dental.size(), 3u);
+  const JawTask task = load_jaw_task(jaw_data_dir() / "tasks" / "close.yaml");
+  for (Solver solver : {Solver::kDantzig, Solver::kLemke, Solver::kImplicit, Solver::kSequentialImpulse, Solver::kReferenceRK4}) {
+    SimOptions o = task.options;
+    o.solver = solver;
+    JawSimulator sim(model(), o);
+    double worst_m = 0.0;
+    for (long i = 0; i < std::lround(task.duration_s / task.dt_s); ++i) {
+      for (const auto& [name, timeline] : task.excitation) sim.excitations().set(name, timeline.at(sim.time_s()));
+      sim.step(task.dt_s);
+      for (int k : dental) {
+        const PlaneConstraint& p = model().planes[k];
+        const double g = p.normal_skull.dot(sim.T_world_skull().inverse() * sim.point_world(p.point) - p.plane_point_skull_m);
+        worst_m = std::min(worst_m, g);
+      }
+    }
+    EXPECT_GT(worst_m, -0.05e-3) << solver_name(solver);
+    if (solver == Solver::kSequentialImpulse || solver == Solver::kReferenceRK4) continue;
+    const double incisor_N = sim.constraint_reactions()[dental[0]].force_N.norm();
+    const double right_N = sim.constraint_reactions()[dental[1]].force_N.norm();
+    const double left_N = sim.constraint_reactions()[dental[2]].force_N.norm();
+    EXPECT_NEAR(left_N, right_N, 0.02 * right_N) << solver_name(solver);
+    EXPECT_GT(left_N + right_N, incisor_N) << solver_name(solver);
+    EXPECT_GT(incisor_N, 1.0) << solver_name(solver);  // all three in contact
+    // The split is the same solution in every exact solver: measured Dantzig 26.4 / 44.1 / 44.1 N.
+    EXPECT_NEAR(incisor_N + left_N + right_N, 114.6, 3.0) << solver_name(solver);
+  }
+}
+
 TEST(JawTasks, ProtrusionConvergesToAForwardPosition) {
   // Inferior lateral pterygoids alone: the condyles slide down the eminence until the TMJ capsules
   // (tension-only ligaments, jaw_muscles.yaml) take the pull; forward incisor travel within the typical

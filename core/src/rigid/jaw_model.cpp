@@ -182,11 +182,23 @@ JawModel load_jaw_model(const std::filesystem::path& urdf_file, const std::files
   const Eigen::Vector3d path_tmj(0.0, std::cos(incline), -std::sin(incline));
   model.planes.push_back({"fossa_right", to_body({mandible, condyle_r}), condyle_r, path_tmj, true});
   model.planes.push_back({"fossa_left", to_body({mandible, mirrored(condyle_r)}), mirrored(condyle_r), path_tmj, true});
+  // Dental contact: unilateral rows of lower-tooth points against the occlusal plane through the upper
+  // mid-incisor (spec §3.2), the incisor ("bite") and optionally one first-molar cusp per side (N-point
+  // contact, §3.3 reduced to the points that touch at intercuspal position). A molar point is given by its
+  // (x, y) in S and lies on the plane in the reference (teeth together) posture.
   const scene::Params bite = root_p.child("bite");
   const double tilt = bite.number("tilt_deg", scene::Range::closed(-45.0, 45.0)) * kPi / 180.0;
+  const Eigen::Vector3d n_bite(0.0, -std::sin(tilt), -std::cos(tilt));
+  model.planes.push_back({"bite", model.lower_incisor, model.upper_incisor_skull_m, n_bite, true});
+  if (bite.has("molar_xy_m")) {
+    const std::vector<double> xy = bite.numbers("molar_xy_m");
+    if (xy.size() != 2 || !(xy[0] > 0.0)) bite.fail("molar_xy_m", "expected [x > 0 (right side), y] in metres");
+    const Eigen::Vector3d& o = model.upper_incisor_skull_m;
+    const Eigen::Vector3d molar(xy[0], xy[1], o.z() - n_bite.y() * (xy[1] - o.y()) / n_bite.z());  // n̂ᵀ(p − o) = 0
+    model.planes.push_back({"bite_molar_right", to_body({mandible, molar}), molar, n_bite, true});
+    model.planes.push_back({"bite_molar_left", to_body({mandible, mirrored(molar)}), mirrored(molar), n_bite, true});
+  }
   bite.finish();
-  model.planes.push_back({"bite", model.lower_incisor, model.upper_incisor_skull_m,
-                          Eigen::Vector3d(0.0, -std::sin(tilt), -std::cos(tilt)), true});
 
   const scene::Params damping = root_p.child("damping");
   for (const std::string& name : damping.keys()) {

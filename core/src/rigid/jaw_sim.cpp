@@ -318,6 +318,7 @@ struct BulletBackend : JawSimulator::Backend, ConstraintKinematics {
     info.m_numIterations = o.iterations;
     info.m_erp = btScalar(o.erp);
     info.m_erp2 = btScalar(o.erp);
+    info.m_globalCfm = btScalar(o.cfm);
     const JawModel& m = sim.model_;
     for (const Body& b : m.bodies) {
       if (b.fixed) {

@@ -41,6 +41,12 @@ struct SimOptions {
   int iterations = 50;                 // Bullet solver iterations (PGS sweeps; MLCP fallback)
   double erp = 0.2;                    // Bullet constraint stabilisation β (error reduction per step)
   bool projection = true;              // Bullet: project positions onto the constraints after each sub-step
+  // Bullet constraint force mixing ε (m_globalCfm): ε/h on the diagonal of the constraint problem. The
+  // three dental contacts together with the TMJ rows are statically indeterminate; ε = 1e-6 (a row
+  // compliance ε/h² ≈ 4·10⁻¹² m/N at h = 0.5 ms, i.e. still rigid) makes the MLCP solution unique, so the
+  // reaction splits symmetrically between the molars. PGS converges to it only slowly (its split stays
+  // sweep-order dependent).
+  double cfm = 1e-6;
   double head_rotation_rad = 0.0;      // backward (extension) > 0
   bool activation_dynamics = false;    // Zajac first-order activation; off: activation = excitation
 };
@@ -102,7 +108,8 @@ class JawSimulator {
   const Eigen::VectorXd& muscle_forces_N() const { return forces_N_; }
   const Eigen::VectorXd& muscle_lengths_m() const { return lengths_m_; }
   const Eigen::VectorXd& strand_forces_N() const { return strand_forces_N_; }
-  // One per model plane (tmj_right, tmj_left, fossa_right, fossa_left, bite) then one per hinge.
+  // One per model plane (tmj_right, tmj_left, fossa_right, fossa_left, bite, bite_molar_right, bite_molar_left)
+  // then one per hinge.
   const std::vector<Wrench>& constraint_reactions() const { return reactions_; }
   std::vector<std::string> constraint_names() const;
   // Muscles whose origin and insertion met (force set to zero) in the last force evaluation.
