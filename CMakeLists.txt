@@ -181,6 +181,13 @@ if(TESSERA_WITH_ROS)
     add_dependencies(node_${name} ${PROJECT_NAME}_generate_messages_cpp)
     list(APPEND TESSERA_NODE_TARGETS node_${name})
   endforeach()
+  # cv_bridge (sensor_msgs/Image <-> cv::Mat) only for the tracker node: its CMake config links every
+  # OpenCV library of libopencv-dev, which the other nodes do not need.
+  if(TARGET node_tool_tracker)
+    find_package(cv_bridge REQUIRED)
+    target_include_directories(node_tool_tracker SYSTEM PRIVATE ${cv_bridge_INCLUDE_DIRS})
+    target_link_libraries(node_tool_tracker PRIVATE ${cv_bridge_LIBRARIES})
+  endif()
 
   find_package(rostest REQUIRED)
   file(GLOB TESSERA_ROSTESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test/ros/*.test)

@@ -20,6 +20,7 @@
   <depend>sensor_msgs</depend>
   <depend>rosgraph_msgs</depend>
   <depend>tf2_ros</depend>
+  <depend>cv_bridge</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
   <build_depend>message_generation</build_depend>

@@ -5,6 +5,9 @@
                    soft block's top face (z = 0.02 m), presses 4 mm into its centre, slides 10 mm
                    along +x, and retracts. Used by the demo (scripts/tessera demo).
   probe_tiny.bag   3 poses: the probe pressed 2 mm into the block centre; used by the rostest.
+  lap_sweep.bag    8 s at 30 Hz on /tessera/instrument/pose_cmd: the laparoscopic instrument pivoting
+                   about the trocar of render::default_lap_scene (pitch ±0.12 rad, yaw ±0.15 rad,
+                   insertion 95 ± 12 mm, rolling), for launch/lap_tracking.launch.
 The motion is smooth (cosine ramps) so that the penalty contact's damping sees bounded velocities.
 """
 import math
@@ -47,6 +50,56 @@ def press_motion(t):
     return x, CENTRE[1], z
 
 
+# render::default_lap_scene: trocar pivot and the point its neutral axis aims at (world = camera frame).
+LAP_PIVOT = (0.08, -0.06, 0.02)
+LAP_AIM = (0.0, 0.0, 0.12)
+
+
+def lap_tool_pose(t, pitch, yaw, insertion, roll):
+    """render::tool_pose: R_world_tool = R_world_trocar R_y(yaw) R_x(pitch) R_z(roll), tip = pivot + insertion d."""
+    def unit(v):
+        n = math.sqrt(sum(c * c for c in v))
+        return [c / n for c in v]
+
+    def cross(a, b):
+        return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+    def matmul(a, b):
+        return [[sum(a[i][k] * b[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+
+    z = unit([LAP_AIM[i] - LAP_PIVOT[i] for i in range(3)])
+    x = unit(cross([0.0, 1.0, 0.0], z))
+    y = cross(z, x)
+    R_trocar = [[x[i], y[i], z[i]] for i in range(3)]
+    cy, sy, cp, sp, cr, sr = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch), math.cos(roll), math.sin(roll)
+    Ry = [[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]]
+    Rx = [[1, 0, 0], [0, cp, -sp], [0, sp, cp]]
+    Rz = [[cr, -sr, 0], [sr, cr, 0], [0, 0, 1]]
+    R = matmul(R_trocar, matmul(Ry, matmul(Rx, Rz)))
+    m = pose(t, *[LAP_PIVOT[i] + insertion * R[i][2] for i in range(3)])
+    # Rotation matrix -> quaternion (Shepperd's method, the largest-diagonal branch).
+    tr = R[0][0] + R[1][1] + R[2][2]
+    if tr > 0:
+        w = 0.5 * math.sqrt(1 + tr)
+        q = (w, (R[2][1] - R[1][2]) / (4 * w), (R[0][2] - R[2][0]) / (4 * w), (R[1][0] - R[0][1]) / (4 * w))
+    else:
+        i = max(range(3), key=lambda k: R[k][k])
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2 * math.sqrt(1 + R[i][i] - R[j][j] - R[k][k])
+        v = [0.0, 0.0, 0.0]
+        v[i], v[j], v[k] = 0.25 * s, (R[j][i] + R[i][j]) / s, (R[k][i] + R[i][k]) / s
+        q = ((R[k][j] - R[j][k]) / s, v[0], v[1], v[2])
+    o = m.pose.orientation
+    o.w, o.x, o.y, o.z = q
+    return m
+
+
+def lap_sweep_motion(t):
+    """Pitch, yaw, insertion and roll of the instrument at time t (smooth, incommensurate periods)."""
+    return (0.12 * math.sin(2 * math.pi * t / 4.0), 0.15 * math.sin(2 * math.pi * t / 6.0 + 0.5),
+            0.095 + 0.012 * math.sin(2 * math.pi * t / 5.0), 0.4 * t)
+
+
 def main(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     t0 = 1.0  # bag time origin (bag stamps must be > 0)
@@ -58,6 +111,11 @@ def main(out_dir):
         for i in range(3):
             t = t0 + 0.01 * i
             bag.write(TOPIC, pose(t, CENTRE[0], CENTRE[1], TOP_Z_M + RADIUS_M - 0.002), rospy.Time.from_sec(t))
+    with rosbag.Bag(os.path.join(out_dir, "lap_sweep.bag"), "w") as bag:
+        for i in range(241):
+            t = i / 30.0
+            bag.write("/tessera/instrument/pose_cmd", lap_tool_pose(t0 + t, *lap_sweep_motion(t)),
+                      rospy.Time.from_sec(t0 + t))
 
 
 if __name__ == "__main__":

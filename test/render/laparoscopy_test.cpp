@@ -23,6 +23,12 @@ TEST(Laparoscopy, TrocarKinematicsRoundTripAndPivot) {
   // Roll does not move the tip.
   EXPECT_NEAR((tool_pose(spec.T_world_trocar, {0.21, -0.33, 0.117, -2.0}).translation() - T.translation()).norm(), 0, 1e-15);
   EXPECT_THROW(trocar_state_for_tip(spec.T_world_trocar, spec.T_world_trocar.translation()), tessera::Error);
+  // A commanded pose gives back pitch, yaw, insertion and roll.
+  const TrocarState p = trocar_state_for_tool_pose(spec.T_world_trocar, T);
+  EXPECT_NEAR(p.pitch_rad, 0.21, 1e-12);
+  EXPECT_NEAR(p.yaw_rad, -0.33, 1e-12);
+  EXPECT_NEAR(p.insertion_m, 0.117, 1e-15);
+  EXPECT_NEAR(p.roll_rad, 0.8, 1e-12);
 }
 
 TEST(Laparoscopy, RenderedShaftWidthMatchesProjection) {

@@ -78,6 +78,16 @@ TrocarState trocar_state_for_tip(const Eigen::Isometry3d& T_world_trocar, const 
   return s;
 }
 
+TrocarState trocar_state_for_tool_pose(const Eigen::Isometry3d& T_world_trocar, const Eigen::Isometry3d& T_world_tool) {
+  if (!T_world_tool.matrix().allFinite()) throw Error("tool pose must be finite", ErrorContext{"", 0, "tool_pose", -1});
+  TrocarState s = trocar_state_for_tip(T_world_trocar, T_world_tool.translation(), 0.0);
+  const Eigen::Matrix3d R0 = tool_pose(T_world_trocar, s).linear();
+  // Pose x axis in the roll-0 tool frame; its angle in that frame's x–y plane is the roll.
+  const Eigen::Vector3d x = R0.transpose() * T_world_tool.linear().col(0);
+  s.roll_rad = std::atan2(x.y(), x.x());
+  return s;
+}
+
 TexturedSurface make_board(const Eigen::Vector3d& centre_m, const Eigen::Vector3d& normal, double size_m, int cells,
                            double uv_repeat) {
   if (!(normal.norm() > 0 && size_m > 0 && cells >= 1))

@@ -39,6 +39,11 @@ Eigen::Isometry3d tool_pose(const Eigen::Isometry3d& T_world_trocar, const Troca
 // the pivot or behind the trocar's insertion half-space.
 TrocarState trocar_state_for_tip(const Eigen::Isometry3d& T_world_trocar, const Eigen::Vector3d& tip_world_m,
                                  double roll_rad = 0);
+// The trocar state for a commanded tool pose (e.g. from a haptic device): the tip goes to the pose's
+// origin (the trocar then fixes the axis, whatever the pose's z axis says), and the roll is the angle
+// about that axis from the roll-0 tool x axis to the pose's x axis projected onto the plane normal
+// to the axis. Errors as trocar_state_for_tip.
+TrocarState trocar_state_for_tool_pose(const Eigen::Isometry3d& T_world_trocar, const Eigen::Isometry3d& T_world_tool);
 
 // A square of side size_m centred on centre_m with normal `normal` (cells × cells quads), uv in
 // [0, uv_repeat]² for a tiling texture.
