@@ -2,13 +2,16 @@
 // ("New Methods for Video-Based Tracking of Laparoscopic Tools", ISBMS 2006; spec Sect. 6 and 10.8):
 // a 30°-inclined tissue board, the tip sliding on it in a constant-depth sweep (Y motion) and a
 // variable-depth sweep (X–Z motion), 275 frames each, plus random trocar-constrained motion. Per
-// method: mean and SD of |error| in X, Y, Z and 3D (mm), Z regression R², found rate and tracker
+// method (vanishing point, apparent width B1 and B3, fused, fused + TipFilter over the sequence): mean
+// and SD of |error| in X, Y, Z and 3D (mm), Z regression R², found rate and tracker (+ filter)
 // frames/s on one thread; then the renderer's frame time at 640×480 with a 100k-triangle scene.
 //
 //   bench_vision_tracking [--frames N] [--noise LEVELS] [--blur PX] [--k1 K] [--diameter M]
-//                         [--width W --height H] [--csv FILE]
-// noise: SD of additive Gaussian sensor noise in 8-bit levels; blur: SD of a Gaussian defocus blur;
-// k1: radial distortion rendered and given to the tracker (k2 = −k1/3 keeps the map monotonic).
+//                         [--width W --height H] [--filter-q Q] [--csv FILE]
+// noise: SD of the renderer's additive Gaussian sensor noise in 8-bit levels; blur: SD of its Gaussian
+// defocus blur (render::SensorModel);
+// k1: radial distortion rendered and given to the tracker (k2 = −k1/3 keeps the map monotonic);
+// filter-q: the TipFilter's insertion process noise q_s [m²/s³] (q_a = q_s / (0.1 m)²), default its own.
 #include <chrono>
 #include <ctime>
 #include <cmath>
@@ -22,6 +25,7 @@
 #include <vector>
 
 #include "tessera/render/laparoscopy.hpp"
+#include "tessera/vision/tip_filter.hpp"
 #include "tessera/vision/tracker.hpp"
 
 using namespace tessera;
@@ -86,6 +90,9 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; ++i)
     if (!std::strcmp(argv[i], "--csv")) csv_path = argv[i + 1];
   cv::setNumThreads(1);
+  vision::TipFilterParams filter_params;
+  filter_params.q_insertion_m2_per_s3 = arg(argc, argv, "--filter-q", filter_params.q_insertion_m2_per_s3);
+  filter_params.q_angle_per_s3 = filter_params.q_insertion_m2_per_s3 / (0.1 * 0.1);
 
   render::LapSceneSpec spec = render::default_lap_scene(diameter);
   spec.camera = render::CameraModel::from_horizontal_fov(width, height, 70.0 * M_PI / 180);
@@ -104,11 +111,11 @@ int main(int argc, char** argv) {
   tp.noise = {0, 0};  // weights from each frame's edge fits
   const vision::Tracker tracker(tp);
 
-  std::printf("bench_vision_tracking: %dx%d, 70° hfov, D = %.0f mm, noise %.1f levels, blur %.2f px, k1 %.2f, %d frames per sequence\n",
-              width, height, diameter * 1e3, noise, blur, k1, frames);
+  std::printf("bench_vision_tracking: %dx%d, 70° hfov, D = %.0f mm, noise %.1f levels, blur %.2f px, k1 %.2f, %d frames per sequence, filter q_s %.1e m²/s³\n",
+              width, height, diameter * 1e3, noise, blur, k1, frames, filter_params.q_insertion_m2_per_s3);
   std::ofstream csv(csv_path);
   csv << "sequence,frame,found,confidence,true_x_m,true_y_m,true_z_m,vp_x_m,vp_y_m,vp_z_m,width_x_m,width_y_m,width_z_m,"
-         "b1_x_m,b1_y_m,b1_z_m,fused_x_m,fused_y_m,fused_z_m\n";
+         "b1_x_m,b1_y_m,b1_z_m,fused_x_m,fused_y_m,fused_z_m,filtered_x_m,filtered_y_m,filtered_z_m\n";
   const Eigen::Vector3d n = spec.board_normal.normalized();
   const Eigen::Vector3d ex = Eigen::Vector3d::UnitY().cross(n).normalized() * -1.0;  // board's X–Z line
   const Eigen::Vector3d ey = Eigen::Vector3d::UnitY();
@@ -118,8 +125,11 @@ int main(int argc, char** argv) {
   int tracked = 0;
   const char* names[3] = {"constant-depth", "variable-depth", "random-trocar"};
   for (int seq = 0; seq < 3; ++seq) {
-    Stats a, b, b1, f;
+    Stats a, b, b1, f, kf;
     int found = 0;
+    // Each sequence lasts 10 s, as the seed's 275 frames (27.5 frames/s). A fresh filter per sequence.
+    const double frame_dt_s = 10.0 / frames;
+    vision::TipFilter filter(tp.trocar_camera_m, tp.camera.fx_px, filter_params);
     Eigen::Vector3d walk = Eigen::Vector3d::Zero(), vel = Eigen::Vector3d::Zero();
     for (int i = 0; i < frames; ++i) {
       const double phase = std::sin(2 * M_PI * i / frames);
@@ -145,11 +155,13 @@ int main(int argc, char** argv) {
       const cv::Mat img(frame.height_px, frame.width_px, CV_8UC3, frame.rgb.data());
       const double t0 = thread_cpu_s();
       const vision::TrackResult r = tracker.track(img);
+      const vision::FilteredTip filtered = filter.update(i * frame_dt_s, &r);
       track_seconds += thread_cpu_s() - t0;
       ++tracked;
       const Eigen::Vector3d truth = scene.tip_camera_m();
       csv << names[seq] << ',' << i << ',' << r.found << ',' << r.confidence;
-      for (const Eigen::Vector3d& p : {truth, r.vanishing_point.tip_m, r.apparent_width.tip_m, r.apparent_width.tip_angle_m, r.fused.tip_m})
+      for (const Eigen::Vector3d& p : {truth, r.vanishing_point.tip_m, r.apparent_width.tip_m, r.apparent_width.tip_angle_m, r.fused.tip_m,
+                                     filtered.tip_m})
         csv << ',' << p.x() << ',' << p.y() << ',' << p.z();
       csv << '\n';
       if (!r.found) continue;
@@ -158,12 +170,14 @@ int main(int argc, char** argv) {
       b.add(r.apparent_width.tip_m, truth);
       b1.add(r.apparent_width.tip_angle_m, truth);
       f.add(r.fused.tip_m, truth);
+      if (filtered.valid) kf.add(filtered.tip_m, truth);
     }
     std::printf("%s (%d/%d found):\n", names[seq], found, frames);
     a.print("vanishing point A3", frames);
     b1.print("width B1", frames);
     b.print("width B3", frames);
     f.print("fused", frames);
+    kf.print("fused + filter", frames);
   }
   std::printf("tracker: %.2f ms/frame thread CPU time, %.0f frames/s on one core (%d frames)\n", 1e3 * track_seconds / tracked,
               tracked / track_seconds, tracked);

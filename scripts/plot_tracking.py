@@ -15,7 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 METHODS = [("vp", "vanishing point (A3)"), ("b1", "apparent width (B1)"),
-           ("width", "apparent width (B3)"), ("fused", "fused")]
+           ("width", "apparent width (B3)"), ("fused", "fused"),
+           ("filtered", "fused + temporal filter")]
 
 
 def main(path, out):
