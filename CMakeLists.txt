@@ -116,7 +116,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/core/src/rigid)
 endif()
 
 # world: composes a scene's components into a running simulation.
-tessera_area(world DEPS tessera_scene tessera_sim tessera_tissue tessera_collide tessera_fluid)
+tessera_area(world DEPS tessera_scene tessera_sim tessera_tissue tessera_collide tessera_fluid tessera_render)
 
 # An executable whose file is `output` and whose CMake target is `target` (the two differ for tools
 # and nodes, whose file names may equal a library target's, e.g. the tessera_sim node).

@@ -15,6 +15,11 @@
 //               tessera/fluid/valves          (std_msgs/Float64MultiArray [inflow_open, outflow_open, pump_Pa])
 //   subscribes  tessera/fluid/valve_cmd       (std_msgs/Float64MultiArray [inflow_open, outflow_open], each in [0, 1])
 //               tessera/fluid/pump_cmd        (std_msgs/Float64, pump pressure in Pa, >= 0)
+// With a renderer component (the scope's view of the tissue), at each new frame, stamped with its time:
+//   publishes   tessera/<tool>/image_raw     (sensor_msgs/Image rgb8)
+//               tessera/<tool>/camera_info   (sensor_msgs/CameraInfo: K, plumb_bob D, R = I, P = [K | 0]),
+//                                            frame = the tool frame (+z the optical axis, +x image right);
+//               with ~output_dir, each frame is also written there as scope_NNNNN.png.
 // Services: ~pause, ~unpause, ~reset (std_srvs/Empty), ~step (tessera/Step: N main steps, then paused)
 // Bad pose messages (NaN, non-unit quaternion, unknown frame) are rejected with a warning (throttled per field);
 // the last good command is kept.
@@ -23,6 +28,8 @@
 #include <geometry_msgs/WrenchStamped.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
 #include <std_msgs/Float64.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <std_srvs/Empty.h>
@@ -31,12 +38,14 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
 
 #include "tessera/common/error.hpp"
+#include "tessera/render/renderer.hpp"
 #include "tessera/world/recorder.hpp"
 #include "tessera/world/simulation.hpp"
 #include "tessera/world/tool_command.hpp"
@@ -73,6 +82,11 @@ class SimNode {
       valves_pub_ = nh.advertise<std_msgs::Float64MultiArray>("tessera/fluid/valves", 10);
       valve_sub_ = nh.subscribe("tessera/fluid/valve_cmd", 10, &SimNode::on_valves, this);
       pump_sub_ = nh.subscribe("tessera/fluid/pump_cmd", 10, &SimNode::on_pump, this);
+    }
+    if (sim_->view_camera()) {
+      image_pub_ = nh.advertise<sensor_msgs::Image>("tessera/" + sim_->tool().name + "/image_raw", 2);
+      info_pub_ = nh.advertise<sensor_msgs::CameraInfo>("tessera/" + sim_->tool().name + "/camera_info", 2);
+      png_dir_ = output_dir;
     }
     services_.push_back(pnh.advertiseService("pause", &SimNode::on_pause, this));
     services_.push_back(pnh.advertiseService("unpause", &SimNode::on_unpause, this));
@@ -124,6 +138,7 @@ class SimNode {
     rosgraph_msgs::Clock clock;
     clock.clock = stamp;
     clock_pub_.publish(clock);
+    if (sim_->view_frames() != last_view_frame_) publish_view(stamp);
     if (sim_->fluid() && sim_->fluid()->time_s() != last_fluid_time_s_) {
       last_fluid_time_s_ = sim_->fluid()->time_s();
       std_msgs::Float64 pressure;
@@ -168,6 +183,42 @@ class SimNode {
     pose.pose.position.z = tf.transform.translation.z;
     pose.pose.orientation = tf.transform.rotation;
     pose_pub_.publish(pose);
+  }
+
+  // The scope's newest frame as Image + CameraInfo, and as a PNG in ~output_dir (a failed write is
+  // logged once and turns the PNG output off; the simulation goes on).
+  void publish_view(const ros::Time& stamp) {
+    last_view_frame_ = sim_->view_frames();
+    const tessera::render::Frame* f = sim_->view_frame();
+    if (!f) return;
+    const tessera::render::CameraModel& c = *sim_->view_camera();
+    std_msgs::Header header;
+    header.stamp = stamp;
+    header.frame_id = sim_->tool().name;
+    sensor_msgs::Image img;
+    img.header = header;
+    img.width = f->width_px, img.height = f->height_px;
+    img.encoding = "rgb8", img.step = 3 * f->width_px;
+    img.data = f->rgb;
+    image_pub_.publish(img);
+    sensor_msgs::CameraInfo info;
+    info.header = header;
+    info.width = c.width_px, info.height = c.height_px;
+    info.distortion_model = "plumb_bob";
+    info.D = {c.distortion.k1, c.distortion.k2, c.distortion.p1, c.distortion.p2, c.distortion.k3};
+    info.K = {c.fx_px, 0, c.cx_px, 0, c.fy_px, c.cy_px, 0, 0, 1};
+    info.R = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    info.P = {c.fx_px, 0, c.cx_px, 0, 0, c.fy_px, c.cy_px, 0, 0, 0, 1, 0};
+    info_pub_.publish(info);
+    if (png_dir_.empty()) return;
+    char name[32];
+    std::snprintf(name, sizeof name, "scope_%05lld.png", static_cast<long long>(last_view_frame_));
+    try {
+      tessera::render::write_png(std::filesystem::path(png_dir_) / name, f->width_px, f->height_px, f->rgb);
+    } catch (const tessera::Error& e) {
+      ROS_ERROR("tessera_sim: %s; no more scope frames are written", e.what());
+      png_dir_.clear();
+    }
   }
 
   void on_pose(const geometry_msgs::PoseStamped::ConstPtr& msg) {
@@ -238,6 +289,9 @@ class SimNode {
 
   std::unique_ptr<Simulation> sim_;
   std::unique_ptr<tessera::world::Recorder> recorder_;
+  ros::Publisher image_pub_, info_pub_;  // the renderer component's frames
+  std::string png_dir_;                  // where they are written, empty = not written
+  std::int64_t last_view_frame_ = 0;
   std::mutex mutex_;
   std::atomic<bool> paused_{false};
   double realtime_factor_ = 1.0;

@@ -9,6 +9,7 @@ rates_Hz:
   main: 100      # tissue step
   haptic: 1000   # scope update and contact force
   fluid: 25      # the paper's fluid rate (25-33 Hz)
+  render: 5      # scope camera frames (renderer component): a few PNG frames per demo
 components:
   tissue:
     type: corotational_fem
@@ -45,3 +46,9 @@ components:
     pump_pressure_Pa: 13332             # 100 mmHg
     outflow_open: 1.0
     inflow_open: 1.0
+  renderer:
+    type: scope_camera                  # the scope tip's view of the deforming cavity wall (render::ScopeView)
+    rate: render
+    width_px: 320
+    height_px: 240
+    hfov_deg: 100                       # wide-angle hysteroscope optics

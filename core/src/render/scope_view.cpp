@@ -8,7 +8,7 @@ ScopeViewSpec::ScopeViewSpec() {
   material.albedo_rgb = {0.86f, 0.42f, 0.40f};  // endometrium under white light
   material.specular = 0.25f;                     // moist, distension fluid on it
   material.shininess = 30.0f;
-  lighting.reference_distance_m = 0.02f;         // the cavity is 2-6 cm across
+  lighting.reference_distance_m = 0.04f;         // unit irradiance at the fundus seen from the inner os
 }
 
 ScopeView::ScopeView(const Eigen::Matrix3Xi& surface_triangles, const std::vector<int>& surface_nodes,

@@ -4,6 +4,7 @@
 
 #include "tessera/collide/penalty_contact.hpp"
 #include "tessera/fluid/factory.hpp"
+#include "tessera/render/scope_view.hpp"
 #include "tessera/tissue/factory.hpp"
 #include "tessera/world/simulation.hpp"
 
@@ -89,6 +90,22 @@ Registry builtin_registry() {
   });
   r.add<fluid::DistensionFluid>("fluid", "stable_fluids", [](const scene::Params& p, const BuildContext&) {
     return fluid::make_fluid("stable_fluids", p);
+  });
+  // scope_camera: the tool tip's view (tool +z = optical axis) of the tissue surface, render::ScopeView.
+  r.add<render::ScopeView>("renderer", "scope_camera", [](const scene::Params& p, const BuildContext& c) {
+    if (!c.tissue || !c.tool) p.fail("type", "scope_camera needs a tissue and a tool component before it");
+    render::ScopeViewSpec s;
+    s.camera = render::CameraModel::from_horizontal_fov(p.integer("width_px", 320, scene::Range::closed(16, 4096)),
+                                                        p.integer("height_px", 240, scene::Range::closed(16, 4096)),
+                                                        p.number("hfov_deg", 100.0, scene::Range::closed(10, 170)) * M_PI / 180);
+    s.near_m = p.number("near_m", s.near_m, scene::Range::positive());
+    s.far_m = p.number("far_m", s.far_m, scene::Range::positive());
+    if (!(s.far_m > s.near_m)) p.fail("far_m", "far_m must exceed near_m");
+    s.sensor.defocus_sigma_px = p.number("defocus_sigma_px", 0.0, scene::Range::closed(0, 20));
+    s.sensor.noise_sd_levels = p.number("noise_sd_levels", 0.0, scene::Range::closed(0, 255));
+    s.sensor.seed = static_cast<std::uint64_t>(p.integer("seed", 1, scene::Range::non_negative()));
+    return std::make_unique<render::ScopeView>(c.tissue->surface_triangles(), c.tissue->surface_nodes(),
+                                               c.tissue->positions_m(), s);
   });
   return r;
 }

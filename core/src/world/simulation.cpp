@@ -27,6 +27,8 @@ Simulation::Simulation(scene::SceneFile scene, const Registry& registry)
       fluid_ = registry.build<fluid::DistensionFluid>(spec, context);
       fluid_commands_ = fluid_->commands();
       if (fluid_wall_from_tissue_) cavity_ = fluid::cavity_surface(tissue_->rest_mesh());
+    } else if (spec.slot == "renderer") {
+      view_ = registry.build<render::ScopeView>(spec, context);
     } else {
       spec.params.fail("type", "the '" + spec.slot + "' slot is not available in this build");
     }
@@ -45,13 +47,16 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
     const bool steps_tool = tool_ && scene_.find("tool")->rate_group == g.name;
     const bool steps_contact = contact_ && scene_.find("contact")->rate_group == g.name;
     const bool steps_fluid = fluid_ && scene_.find("fluid")->rate_group == g.name;
-    if (g.name != "main" && !steps_tissue && !steps_tool && !steps_contact && !steps_fluid) continue;
+    const bool steps_view = view_ && scene_.find("renderer")->rate_group == g.name;
+    if (g.name != "main" && !steps_tissue && !steps_tool && !steps_contact && !steps_fluid && !steps_view) continue;
     const int id = scheduler->add_group(
-        g.name, g.rate_Hz, [this, steps_tissue, steps_tool, steps_contact, steps_fluid](sim::TimeNs t_ns, double dt_s) {
+        g.name, g.rate_Hz,
+        [this, steps_tissue, steps_tool, steps_contact, steps_fluid, steps_view](sim::TimeNs t_ns, double dt_s) {
           if (steps_tool) update_tool(dt_s);
           if (steps_contact) update_contact();
           if (steps_fluid) update_fluid(t_ns, dt_s);
           if (steps_tissue) tissue_->step(dt_s);
+          if (steps_view) update_view();  // what the scope sees at the end of this tick
         });
     if (g.name == "main") scheduler->set_main_group(id);
   }
@@ -92,6 +97,13 @@ void Simulation::reset() {
     fluid_outputs_.particle_blood.setZero(fluid_outputs_.particle_positions_m.cols());
   }
   if (tissue_) fluid_force_N_.setZero(3, tissue_->positions_m().cols());
+  view_frame_ = render::Frame{};
+  view_frames_ = 0;
+}
+
+void Simulation::update_view() {
+  view_frame_ = view_->render(tissue_->positions_m(), tool_state_.T_world_tool);
+  ++view_frames_;
 }
 
 void Simulation::command_valves(double inflow_open, double outflow_open) {

@@ -32,6 +32,7 @@
 #include "tessera/collide/tool.hpp"
 #include "tessera/fluid/distension_fluid.hpp"
 #include "tessera/fluid/voxelize.hpp"
+#include "tessera/render/scope_view.hpp"
 #include "tessera/scene/scene_file.hpp"
 #include "tessera/sim/async_step.hpp"
 #include "tessera/sim/scheduler.hpp"
@@ -137,6 +138,12 @@ class Simulation {
   void wait_fluid();
   const FluidHandOverStats& fluid_hand_over() const { return fluid_stats_; }
 
+  // The renderer component (scene slot `renderer`): the scope-tip view of the tissue surface, rendered
+  // at the end of each tick of its rate group. nullptr without one, or before its first frame.
+  const render::Frame* view_frame() const { return view_ && view_frames_ > 0 ? &view_frame_ : nullptr; }
+  const render::CameraModel* view_camera() const { return view_ ? &view_->camera() : nullptr; }
+  std::int64_t view_frames() const { return view_frames_; }  // frames rendered since reset()
+
   tissue::DeformableBody* tissue() { return tissue_.get(); }
   const tissue::DeformableBody* tissue() const { return tissue_.get(); }
   const scene::SceneFile& scene() const { return scene_; }
@@ -153,6 +160,7 @@ class Simulation {
   FluidOutputs step_fluid(const FluidInputs& in);
   void take_fluid_outputs(FluidOutputs out);
   void apply_tissue_forces();
+  void update_view();
 
   scene::SceneFile scene_;
   std::unique_ptr<sim::Scheduler> scheduler_;
@@ -170,6 +178,9 @@ class Simulation {
   FluidOutputs fluid_outputs_;
   FluidHandOverStats fluid_stats_;
   Eigen::Matrix3Xd fluid_force_N_;       // wall pressure forces per tissue node
+  std::unique_ptr<render::ScopeView> view_;
+  render::Frame view_frame_;
+  std::int64_t view_frames_ = 0;
 
   Eigen::Isometry3d T_world_tool_command_ = Eigen::Isometry3d::Identity();
   collide::ToolState tool_state_;
