@@ -138,5 +138,31 @@ TEST(Excitations, MuscleAndGroupNames) {
   EXPECT_THROW(Excitations({"a"}, {{"g", {3}}}), Error);
 }
 
+TEST(Excitations, NamedVectorIsAllOrNothing) {
+  Excitations ex({"l_AT", "r_AT", "l_AD"}, {{"AT", {0, 1}}, {"openers", {2}}});
+  ex.set({"AT", "r_AT", "openers"}, {0.5, 0.75, 0.25});  // later names override earlier ones
+  EXPECT_DOUBLE_EQ(ex.values()[0], 0.5);
+  EXPECT_DOUBLE_EQ(ex.values()[1], 0.75);
+  EXPECT_DOUBLE_EQ(ex.values()[2], 0.25);
+  const Eigen::VectorXd before = ex.values();
+  const std::vector<std::pair<std::vector<std::string>, std::vector<double>>> bad = {
+      {{"AT", "masseter"}, {0.1, 0.2}},       // unknown name, element 1
+      {{"AT", "openers"}, {0.1, std::nan("")}},  // not a number, element 1
+      {{"AT", "openers"}, {0.1, 1.5}},        // outside [0, 1], element 1
+  };
+  for (const auto& [names, values] : bad) {
+    try {
+      ex.set(names, values);
+      ADD_FAILURE() << "expected an Error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.context().element, 1);
+      EXPECT_EQ(e.context().field, names[1]);
+    }
+    EXPECT_EQ(ex.values(), before) << "a rejected vector changed nothing";
+  }
+  EXPECT_THROW(ex.set({"AT"}, {0.1, 0.2}), Error);  // size mismatch
+  EXPECT_EQ(ex.values(), before);
+}
+
 }  // namespace
 }  // namespace tessera::muscle

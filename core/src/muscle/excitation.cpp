@@ -83,6 +83,22 @@ void Excitations::set(const std::string& name, double excitation) {
   for (int m : resolve(name)) values_[m] = excitation;
 }
 
+void Excitations::set(const std::vector<std::string>& names, const std::vector<double>& values) {
+  if (names.size() != values.size())
+    throw Error(std::to_string(names.size()) + " names for " + std::to_string(values.size()) + " values");
+  Excitations next = *this;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    try {
+      next.set(names[i], values[i]);
+    } catch (const Error& e) {
+      ErrorContext c = e.context();
+      c.element = static_cast<long>(i);
+      throw Error(e.message(), c);
+    }
+  }
+  values_ = next.values_;
+}
+
 void Excitations::set_all(double excitation) {
   if (!(excitation >= 0.0 && excitation <= 1.0)) throw Error("excitation is outside [0, 1]");
   values_.setConstant(excitation);

@@ -46,6 +46,10 @@ class Excitations {
   // Sets muscle `name` or every member of group `name`. Throws tessera::Error (field = name) if the name is
   // unknown or the value is outside [0, 1].
   void set(const std::string& name, double excitation);
+  // Named excitation vector, all or nothing: names[i] (muscle, pair or group) ← values[i], in order (a
+  // later name overrides an earlier one for the muscles they share). Throws tessera::Error (field = the
+  // name, element = i) on a size mismatch, an unknown name or a value outside [0, 1]; then nothing changes.
+  void set(const std::vector<std::string>& names, const std::vector<double>& values);
   void set_all(double excitation);
   bool knows(const std::string& name) const;
   // Muscle indices that `name` addresses (one muscle, or a group's members).

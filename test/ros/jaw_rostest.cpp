@@ -1,0 +1,124 @@
+// rostest: the jaw node's rest result, driven by the rest task's excitation bag, equals the in-process
+// run of the same task, and malformed excitation messages are dropped whole (logged) without stopping
+// the node or changing its excitations.
+#include <geometry_msgs/PoseStamped.h>
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Log.h>
+#include <std_msgs/Float64MultiArray.h>
+
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "tessera/rigid/jaw_model.hpp"
+#include "tessera/rigid/jaw_task.hpp"
+
+namespace {
+
+struct Inbox {
+  std::mutex mutex;
+  std::vector<geometry_msgs::PoseStamped> incisor;
+  std_msgs::Float64MultiArray forces;
+  std::vector<std::string> warnings;
+};
+Inbox inbox;
+
+void on_incisor(const geometry_msgs::PoseStamped::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.incisor.push_back(*m);
+}
+void on_forces(const std_msgs::Float64MultiArray::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.forces = *m;
+}
+void on_log(const rosgraph_msgs::Log::ConstPtr& m) {
+  if (m->name != "/jaw" || m->level != rosgraph_msgs::Log::WARN) return;
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.warnings.push_back(m->msg);
+}
+
+std_msgs::Float64MultiArray excitation(const std::string& label, std::uint32_t size, std::vector<double> data) {
+  std_msgs::Float64MultiArray m;
+  m.layout.dim.resize(1);
+  m.layout.dim[0].label = label;
+  m.layout.dim[0].size = m.layout.dim[0].stride = size;
+  m.data = std::move(data);
+  return m;
+}
+
+TEST(JawNode, RestMatchesTheCoreRunAndMalformedExcitationsAreDropped) {
+  ros::NodeHandle nh, pnh("~");
+  std::string task_file;
+  ASSERT_TRUE(pnh.getParam("task", task_file));
+  ros::Subscriber s1 = nh.subscribe("/jaw/incisor_point", 1000, on_incisor);
+  ros::Subscriber s2 = nh.subscribe("/jaw/muscle_forces", 10, on_forces);
+  ros::Subscriber s3 = nh.subscribe("/rosout", 100, on_log);
+  ros::Publisher pub = nh.advertise<std_msgs::Float64MultiArray>("/jaw/muscle_excitation", 10);
+  ros::AsyncSpinner spinner(1);
+  spinner.start();
+  const ros::WallTime connect_deadline = ros::WallTime::now() + ros::WallDuration(20.0);
+  while (pub.getNumSubscribers() == 0 && ros::WallTime::now() < connect_deadline) ros::WallDuration(0.01).sleep();
+  ASSERT_GT(pub.getNumSubscribers(), 0u) << "the jaw node did not subscribe";
+
+  // Malformed: no layout; size field ≠ names; names ≠ data; an unknown name after a good one (all or
+  // nothing: closers must not be set to 0.5); not a number; outside [0, 1].
+  std_msgs::Float64MultiArray no_layout;
+  no_layout.data = {0.5};
+  pub.publish(no_layout);
+  pub.publish(excitation("closers", 2, {0.5}));
+  pub.publish(excitation("closers,openers", 2, {0.5}));
+  pub.publish(excitation("closers,masseter", 2, {0.5, 0.1}));
+  pub.publish(excitation("closers", 1, {std::numeric_limits<double>::quiet_NaN()}));
+  pub.publish(excitation("closers", 1, {1.5}));
+  bool warned = false;
+  const ros::WallTime warn_deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  while (!warned && ros::WallTime::now() < warn_deadline) {
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      for (const std::string& w : inbox.warnings) warned |= w.find("rejected muscle excitation") != std::string::npos;
+    }
+    ros::WallDuration(0.01).sleep();
+  }
+  EXPECT_TRUE(warned) << "no warning for the malformed excitations";
+
+  // The bag (closers at 0.04 %) starts the simulation; wait for the incisor point at t = 1 s.
+  geometry_msgs::PoseStamped at_1s;
+  bool got = false;
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(40.0);
+  while (!got && ros::WallTime::now() < deadline) {
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      for (const auto& p : inbox.incisor)
+        if (std::fabs(p.header.stamp.toSec() - 1.0) < 1e-6) at_1s = p, got = true;
+    }
+    ros::WallDuration(0.01).sleep();
+  }
+  ASSERT_TRUE(got) << "no incisor point stamped t = 1 s";
+
+  const tessera::rigid::JawModel model = tessera::rigid::load_default_jaw_model();
+  const std::vector<tessera::rigid::TaskSample> ref =
+      tessera::rigid::run_jaw_task(model, tessera::rigid::load_jaw_task(task_file));
+  ASSERT_NEAR(ref.back().time_s, 1.0, 1e-9);
+  const Eigen::Vector3d expected = ref.back().incisor_skull_m;
+  const Eigen::Vector3d got_m(at_1s.pose.position.x, at_1s.pose.position.y, at_1s.pose.position.z);
+  EXPECT_EQ(at_1s.header.frame_id, "skull");
+  EXPECT_LT((got_m - expected).norm(), 1e-6) << "ROS " << got_m.transpose() << " vs core " << expected.transpose();
+  // And it is the rest posture (3-5 mm gap), not the closing a wrongly accepted 'closers 0.5' would give.
+  EXPECT_GT((got_m - model.upper_incisor_skull_m).norm(), 3e-3);
+
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  ASSERT_EQ(inbox.forces.layout.dim.size(), 1u);
+  EXPECT_EQ(inbox.forces.layout.dim[0].size, 45u);
+  EXPECT_EQ(inbox.forces.data.size(), 45u);
+  EXPECT_EQ(inbox.forces.layout.dim[0].label.rfind("r_AT,l_AT,", 0), 0u);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "jaw_rostest");
+  return RUN_ALL_TESTS();
+}
