@@ -6,13 +6,20 @@
 //   ~realtime_factor  simulated seconds per wall second when running (default 1.0; 0 = as fast as possible)
 //   ~duration_s     stop (and exit 0) after this much simulated time, 0 = run until shut down
 //   ~output_dir     if set: wrench.csv (every main step) and summary.yaml (at exit) are written there
+//   ~fluid_threading  where fluid steps run: inline (default), lock_step (own thread, same results)
+//                   or real_time (own thread, the main loop never waits for it); see simulation.hpp
 // Topics: subscribes  tessera/<tool>/pose_cmd  (geometry_msgs/PoseStamped, frame = the scene's world frame)
 //         publishes   tessera/<tool>/wrench    (geometry_msgs/WrenchStamped, in the tool frame, each main step)
 //                     tessera/<tool>/pose      (geometry_msgs/PoseStamped, the tool pose the simulation uses)
 //                     /clock (rosgraph_msgs/Clock, simulated time), tf2 world_frame → <tool>
-// With a fluid component, at the fluid rate:
-//   publishes   tessera/fluid/cavity_pressure (std_msgs/Float64, Pa gauge)
-//               tessera/fluid/valves          (std_msgs/Float64MultiArray [inflow_open, outflow_open, pump_Pa])
+// With a fluid component, at each fluid hand-over, stamped with the fluid time of the state:
+//   publishes   tessera/fluid/cavity_pressure (sensor_msgs/FluidPressure, Pa gauge, not absolute)
+//               tessera/fluid/valves          (std_msgs/Float64MultiArray [inflow_open, outflow_open, pump_Pa],
+//                                              the commands that state was computed with)
+//               tessera/fluid/particles       (sensor_msgs/PointCloud2 in the world frame: x, y, z and
+//                                              blood, the blood concentration at each debris particle)
+//               tessera/fluid/slice           (sensor_msgs/Image 32FC1: fluid speed [m/s] on the grid's
+//                                              mid-plane normal to y; column = +x, row = +z, one cell a pixel)
 //   subscribes  tessera/fluid/valve_cmd       (std_msgs/Float64MultiArray [inflow_open, outflow_open], each in [0, 1])
 //               tessera/fluid/pump_cmd        (std_msgs/Float64, pump pressure in Pa, >= 0)
 // With a renderer component (the scope's view of the tissue), at each new frame, stamped with its time:
@@ -29,7 +36,10 @@
 #include <ros/ros.h>
 #include <rosgraph_msgs/Clock.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/FluidPressure.h>
 #include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
 #include <std_msgs/Float64.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <std_srvs/Empty.h>
@@ -39,6 +49,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -77,9 +88,20 @@ class SimNode {
       pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("tessera/" + tool + "/pose", 100);
       pose_sub_ = nh.subscribe("tessera/" + tool + "/pose_cmd", 100, &SimNode::on_pose, this);
     }
-    if (sim_->fluid()) {
-      pressure_pub_ = nh.advertise<std_msgs::Float64>("tessera/fluid/cavity_pressure", 10);
+    if (sim_->has_fluid()) {
+      const std::string threading = pnh.param("fluid_threading", std::string("inline"));
+      if (threading == "lock_step") {
+        sim_->set_fluid_threading(tessera::world::FluidThreading::kLockStep);
+      } else if (threading == "real_time") {
+        sim_->set_fluid_threading(tessera::world::FluidThreading::kRealTime);
+      } else if (threading != "inline") {
+        ROS_WARN("tessera_sim: ~fluid_threading '%s' is not inline, lock_step or real_time; using inline",
+                 threading.c_str());
+      }
+      pressure_pub_ = nh.advertise<sensor_msgs::FluidPressure>("tessera/fluid/cavity_pressure", 10);
       valves_pub_ = nh.advertise<std_msgs::Float64MultiArray>("tessera/fluid/valves", 10);
+      particles_pub_ = nh.advertise<sensor_msgs::PointCloud2>("tessera/fluid/particles", 10);
+      slice_pub_ = nh.advertise<sensor_msgs::Image>("tessera/fluid/slice", 10);
       valve_sub_ = nh.subscribe("tessera/fluid/valve_cmd", 10, &SimNode::on_valves, this);
       pump_sub_ = nh.subscribe("tessera/fluid/pump_cmd", 10, &SimNode::on_pump, this);
     }
@@ -139,16 +161,7 @@ class SimNode {
     clock.clock = stamp;
     clock_pub_.publish(clock);
     if (sim_->view_frames() != last_view_frame_) publish_view(stamp);
-    if (sim_->fluid() && sim_->fluid()->time_s() != last_fluid_time_s_) {
-      last_fluid_time_s_ = sim_->fluid()->time_s();
-      std_msgs::Float64 pressure;
-      pressure.data = sim_->fluid()->hydraulics().cavity_pressure_Pa;
-      pressure_pub_.publish(pressure);
-      const auto& c = sim_->fluid()->commands();
-      std_msgs::Float64MultiArray valves;
-      valves.data = {c.inflow_open, c.outflow_open, c.pump_pressure_Pa};
-      valves_pub_.publish(valves);
-    }
+    if (sim_->has_fluid() && sim_->fluid_outputs().time_s != last_fluid_time_s_) publish_fluid();
     if (!sim_->has_tool()) return;
     const auto w = sim_->tool_wrench();
     geometry_msgs::WrenchStamped msg;
@@ -183,6 +196,45 @@ class SimNode {
     pose.pose.position.z = tf.transform.translation.z;
     pose.pose.orientation = tf.transform.rotation;
     pose_pub_.publish(pose);
+  }
+
+  void publish_fluid() {
+    const tessera::world::FluidOutputs& f = sim_->fluid_outputs();
+    last_fluid_time_s_ = f.time_s;
+    std_msgs::Header header;
+    header.stamp = to_ros(tessera::sim::seconds_to_ns(f.time_s));
+    header.frame_id = sim_->scene().world_frame;
+    sensor_msgs::FluidPressure pressure;
+    pressure.header = header;
+    pressure.fluid_pressure = f.hydraulics.cavity_pressure_Pa;
+    pressure_pub_.publish(pressure);
+    std_msgs::Float64MultiArray valves;
+    valves.data = {f.commands.inflow_open, f.commands.outflow_open, f.commands.pump_pressure_Pa};
+    valves_pub_.publish(valves);
+
+    sensor_msgs::PointCloud2 cloud;
+    cloud.header = header;
+    sensor_msgs::PointCloud2Modifier modifier(cloud);
+    modifier.setPointCloud2Fields(4, "x", 1, sensor_msgs::PointField::FLOAT32, "y", 1, sensor_msgs::PointField::FLOAT32,
+                                  "z", 1, sensor_msgs::PointField::FLOAT32, "blood", 1, sensor_msgs::PointField::FLOAT32);
+    modifier.resize(static_cast<std::size_t>(f.particle_positions_m.cols()));
+    sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), blood(cloud, "blood");
+    for (Eigen::Index i = 0; i < f.particle_positions_m.cols(); ++i, ++x, ++blood) {
+      for (int a = 0; a < 3; ++a) x[a] = static_cast<float>(f.particle_positions_m(a, i));
+      *blood = static_cast<float>(f.particle_blood[i]);
+    }
+    particles_pub_.publish(cloud);
+
+    sensor_msgs::Image slice;
+    slice.header = header;
+    slice.encoding = "32FC1";
+    slice.width = static_cast<std::uint32_t>(f.slice.width);
+    slice.height = static_cast<std::uint32_t>(f.slice.height);
+    slice.is_bigendian = 0;
+    slice.step = slice.width * sizeof(float);
+    slice.data.resize(f.slice.values.size() * sizeof(float));
+    if (!f.slice.values.empty()) std::memcpy(slice.data.data(), f.slice.values.data(), slice.data.size());
+    slice_pub_.publish(slice);
   }
 
   // The scope's newest frame as Image + CameraInfo, and as a PNG in ~output_dir (a failed write is
@@ -298,7 +350,7 @@ class SimNode {
   double duration_s_ = 0.0;
   long accepted_ = 0, rejected_ = 0;
   std::map<std::string, ros::WallTime> last_warning_;
-  ros::Publisher clock_pub_, wrench_pub_, pose_pub_, pressure_pub_, valves_pub_;
+  ros::Publisher clock_pub_, wrench_pub_, pose_pub_, pressure_pub_, valves_pub_, particles_pub_, slice_pub_;
   ros::Subscriber pose_sub_, valve_sub_, pump_sub_;
   double last_fluid_time_s_ = -1.0;
   std::vector<ros::ServiceServer> services_;

@@ -8,6 +8,12 @@
   lap_sweep.bag    8 s at 30 Hz on /tessera/instrument/pose_cmd: the laparoscopic instrument pivoting
                    about the trocar of render::default_lap_scene (pitch ±0.12 rad, yaw ±0.15 rad,
                    insertion 95 ± 12 mm, rolling), for launch/lap_tracking.launch.
+  hysteroscope_survey.bag  8 s for launch/hysteroscopy.launch (data/scenes/hysteroscopy.yaml):
+                   /tessera/scope/pose_cmd at 100 Hz: the 5 mm scope enters from the inner os (tip at
+                   z = 12 mm) to the cavity centre (z = 36 mm), sweeps ±0.25 rad about the cervix
+                   (pivot z = 6 mm), advances to touch the fundus wall (tip z = 58 mm, inner fundus at
+                   56 mm) and withdraws; /tessera/fluid/valve_cmd and pump_cmd: outflow shut (fill to
+                   100 mmHg), both open at 4 s, pump 80 mmHg at 6 s, both shut at 7 s.
 The motion is smooth (cosine ramps) so that the penalty contact's damping sees bounded velocities.
 """
 import math
@@ -100,6 +106,37 @@ def lap_sweep_motion(t):
             0.095 + 0.012 * math.sin(2 * math.pi * t / 5.0), 0.4 * t)
 
 
+SCOPE_PIVOT_Z_M = 0.006  # in the cervical canal of data/meshes/uterus_cavity.msh
+
+
+def scope_pose(t, insertion_m, yaw_rad):
+    """Scope tip at pivot + insertion along the axis R_y(yaw) z (the scope pivots about the cervix)."""
+    m = pose(t, insertion_m * math.sin(yaw_rad), 0.0, SCOPE_PIVOT_Z_M + insertion_m * math.cos(yaw_rad))
+    m.pose.orientation.w, m.pose.orientation.y = math.cos(0.5 * yaw_rad), math.sin(0.5 * yaw_rad)
+    return m
+
+
+def scope_survey_motion(t):
+    """Insertion [m] and yaw [rad] at time t: enter, sweep, touch the fundus, withdraw."""
+    insertion = 0.006 + 0.024 * ramp(t, 0.5, 2.5) + 0.022 * (ramp(t, 4.5, 6.0) - ramp(t, 6.5, 7.5))
+    yaw = 0.25 * math.sin(math.pi * (t - 2.5)) if 2.5 <= t <= 4.5 else 0.0
+    return insertion, yaw
+
+
+def write_hysteroscope_survey(out_dir, t0=1.0):
+    from std_msgs.msg import Float64, Float64MultiArray
+    commands = [(0.0, "valve_cmd", [1.0, 0.0]), (0.0, "pump_cmd", 13332.0), (4.0, "valve_cmd", [1.0, 1.0]),
+                (6.0, "pump_cmd", 10666.0), (7.0, "valve_cmd", [0.0, 0.0])]
+    with rosbag.Bag(os.path.join(out_dir, "hysteroscope_survey.bag"), "w") as bag:
+        for i in range(801):
+            t = i / 100.0
+            for tc, topic, value in commands:
+                if abs(tc - t) < 1e-9:
+                    msg = Float64MultiArray(data=value) if topic == "valve_cmd" else Float64(data=value)
+                    bag.write("/tessera/fluid/" + topic, msg, rospy.Time.from_sec(t0 + t))
+            bag.write("/tessera/scope/pose_cmd", scope_pose(t0 + t, *scope_survey_motion(t)), rospy.Time.from_sec(t0 + t))
+
+
 def main(out_dir):
     os.makedirs(out_dir, exist_ok=True)
     t0 = 1.0  # bag time origin (bag stamps must be > 0)
@@ -116,6 +153,7 @@ def main(out_dir):
             t = i / 30.0
             bag.write("/tessera/instrument/pose_cmd", lap_tool_pose(t0 + t, *lap_sweep_motion(t)),
                       rospy.Time.from_sec(t0 + t))
+    write_hysteroscope_survey(out_dir, t0)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ components:
     type: corotational_fem
     rate: main
     mesh: ../meshes/uterus_cavity.msh   # 3,168 tets; cervical canal tip at z = 0, fundus at z = 65 mm
-    young_modulus_Pa: 20000             # myometrium order of magnitude
+    young_modulus_Pa: 200000            # myometrium; at 20 kPa the wall inverted under 100 mmHg (P/E = 0.67)
     poisson_ratio: 0.45
     density_kg_m3: 1050
     rayleigh_alpha_1_s: 2.0
@@ -46,6 +46,8 @@ components:
     pump_pressure_Pa: 13332             # 100 mmHg
     outflow_open: 1.0
     inflow_open: 1.0
+    particle_count: 200                 # floating tissue fragments, seeded near the cavity centre
+    bleeding: {position_m: [0.008, 0.0, 0.045], radius_m: 0.002, rate_1_s: 0.5}   # a bleeding vessel
   renderer:
     type: scope_camera                  # the scope tip's view of the deforming cavity wall (render::ScopeView)
     rate: render

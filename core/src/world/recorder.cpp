@@ -17,6 +17,14 @@ Recorder::Recorder(const std::filesystem::path& output_dir, const Simulation& si
   csv_ << "t_s,tool_x_m,tool_y_m,tool_z_m,force_x_N,force_y_N,force_z_N,torque_x_Nm,torque_y_Nm,torque_z_Nm,"
           "contacts,max_penetration_m\n";
   csv_ << std::setprecision(9);
+  if (sim.has_fluid()) {
+    const auto fluid_path = dir_ / "fluid.csv";
+    fluid_csv_.open(fluid_path);
+    if (!fluid_csv_) throw Error("cannot write output file", {fluid_path.string(), 0, "", -1});
+    fluid_csv_ << "t_s,cavity_pressure_Pa,inflow_open,outflow_open,pump_pressure_Pa,inflow_mL_min,outflow_mL_min,"
+                  "cavity_volume_mL,max_speed_m_s,warnings\n";
+    fluid_csv_ << std::setprecision(9);
+  }
 }
 
 void Recorder::record(const Simulation& sim) {
@@ -33,6 +41,18 @@ void Recorder::record(const Simulation& sim) {
   csv_ << ',' << w.num_contacts << ',' << w.max_penetration_m << '\n';
   peak_force_N_ = std::max(peak_force_N_, w.force_N.norm());
   ++rows_;
+  if (sim.has_fluid() && sim.fluid_outputs().time_s != last_fluid_time_s_) {
+    const FluidOutputs& f = sim.fluid_outputs();
+    last_fluid_time_s_ = f.time_s;
+    peak_cavity_pressure_Pa_ = std::max(peak_cavity_pressure_Pa_, f.hydraulics.cavity_pressure_Pa);
+    constexpr double kmL_min = 6e7;  // m³/s -> mL/min
+    fluid_csv_ << f.time_s << ',' << f.hydraulics.cavity_pressure_Pa << ',' << f.commands.inflow_open << ','
+               << f.commands.outflow_open << ',' << f.commands.pump_pressure_Pa << ',' << f.hydraulics.inflow_m3_s * kmL_min
+               << ',' << f.hydraulics.outflow_m3_s * kmL_min << ',' << f.cavity_volume_m3 * 1e6 << ','
+               << f.report.max_speed_m_s << ",\"";
+    for (std::size_t i = 0; i < f.report.warnings.size(); ++i) fluid_csv_ << (i ? "; " : "") << f.report.warnings[i];
+    fluid_csv_ << "\"\n";
+  }
 }
 
 void Recorder::write_summary(long commands_accepted, long commands_rejected) const {
@@ -51,6 +71,15 @@ void Recorder::write_summary(long commands_accepted, long commands_rejected) con
       << "peak_tool_force_N: " << peak_force_N_ << "\n"
       << "tool_commands: {accepted: " << commands_accepted << ", rejected: " << commands_rejected << "}\n"
       << "rate_groups:\n";
+  if (sim_.has_fluid()) {
+    const FluidHandOverStats& h = sim_.fluid_hand_over();
+    const char* threading = sim_.fluid_threading() == FluidThreading::kInline     ? "inline"
+                            : sim_.fluid_threading() == FluidThreading::kLockStep ? "lock_step"
+                                                                                  : "real_time";
+    out << "fluid: {threading: " << threading << ", steps_posted: " << h.steps_posted << ", steps_handed_over: "
+        << h.steps_taken << ", skipped_ticks: " << h.skipped_ticks << ", fluid_time_s: " << sim_.fluid_outputs().time_s
+        << ", peak_cavity_pressure_Pa: " << peak_cavity_pressure_Pa_ << "}\n";
+  }
   const sim::Scheduler& scheduler = sim_.scheduler();
   for (int id = 0; id < scheduler.num_groups(); ++id) {
     const sim::GroupStats g = scheduler.stats(id);

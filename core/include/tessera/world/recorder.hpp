@@ -1,6 +1,6 @@
 // Writes a simulation's outputs to a folder: wrench.csv (one row per recorded step) and, at the
 // end, summary.yaml (scene, simulated and wall time, real-time factor, per-rate-group timing, tool
-// command counts, peak force).
+// command counts, peak force). With a fluid: fluid.csv, one row per fluid hand-over.
 #pragma once
 
 #include <chrono>
@@ -17,7 +17,9 @@ class Recorder {
   Recorder(const std::filesystem::path& output_dir, const Simulation& sim);
 
   // Appends the current tool state and wrench: t_s, tool position (world), force and torque
-  // (tool frame), contact count and largest penetration.
+  // (tool frame), contact count and largest penetration. With a fluid, after each hand-over also a
+  // fluid.csv row: fluid time, cavity pressure, valve openings and pump, mean flows, distension
+  // volume, max speed and the step's warnings.
   void record(const Simulation& sim);
   // Writes summary.yaml; commands_accepted/rejected are the tool-command counts of the caller.
   void write_summary(long commands_accepted, long commands_rejected) const;
@@ -25,7 +27,9 @@ class Recorder {
  private:
   std::filesystem::path dir_;
   const Simulation& sim_;
-  std::ofstream csv_;
+  std::ofstream csv_, fluid_csv_;
+  double last_fluid_time_s_ = -1.0;
+  double peak_cavity_pressure_Pa_ = 0.0;
   std::chrono::steady_clock::time_point wall_start_;
   long rows_ = 0;
   double peak_force_N_ = 0.0;

@@ -1,0 +1,254 @@
+// rostest: tessera_sim on the hysteroscopy scene, through ROS only. With the outflow shut the
+// published cavity pressure follows the lumped compliance model's exact filling curve
+// P(t) = P_pump + (P(t_c) − P_pump) e^(−(t − t_c)/τ), τ = C_cav R_in (spec §3.5; the hydraulics
+// integrate it exactly, so the samples sit on it to rounding); with both valves shut the pressure,
+// hence the distension volume V_rest + C P, holds; bad valve and pump commands (NaN, out of range,
+// wrong size) are rejected with a warning and the node goes on stepping with the last good ones.
+// Particles and the speed slice are published at each hand-over with the grid's shape.
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Log.h>
+#include <sensor_msgs/FluidPressure.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <std_msgs/Float64.h>
+#include <std_msgs/Float64MultiArray.h>
+#include <tessera/Step.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "tessera/fluid/factory.hpp"
+#include "tessera/scene/scene_file.hpp"
+
+namespace {
+
+// One fluid hand-over as seen through ROS: the stamped pressure and the commands that state used
+// (the valves message published right after it).
+struct HandOver {
+  double pressure_Pa = 0.0;
+  std::vector<double> valves;
+};
+
+struct Inbox {
+  std::mutex mutex;
+  std::map<std::int64_t, HandOver> by_stamp_ns;
+  std::int64_t last_stamp_ns = -1;
+  int valve_messages = 0;
+  sensor_msgs::PointCloud2 cloud;
+  sensor_msgs::Image slice;
+  std::vector<std::string> warnings;
+};
+
+Inbox inbox;
+
+void on_pressure(const sensor_msgs::FluidPressure::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.last_stamp_ns = static_cast<std::int64_t>(m->header.stamp.toNSec());
+  inbox.by_stamp_ns[inbox.last_stamp_ns].pressure_Pa = m->fluid_pressure;
+}
+void on_valves(const std_msgs::Float64MultiArray::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  ++inbox.valve_messages;
+  if (inbox.last_stamp_ns >= 0) inbox.by_stamp_ns[inbox.last_stamp_ns].valves = m->data;
+}
+void on_cloud(const sensor_msgs::PointCloud2::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.cloud = *m;
+}
+void on_slice(const sensor_msgs::Image::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.slice = *m;
+}
+void on_log(const rosgraph_msgs::Log::ConstPtr& m) {
+  if (m->name != "/tessera_sim" || m->level != rosgraph_msgs::Log::WARN) return;
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.warnings.push_back(m->msg);
+}
+
+bool wait_for(const std::function<bool()>& done, double timeout_s = 10.0) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
+  while (ros::WallTime::now() < deadline) {
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      if (done()) return true;
+    }
+    ros::WallDuration(0.005).sleep();
+  }
+  return false;
+}
+
+int count_warnings(const std::string& needle) {
+  int n = 0;
+  for (const auto& w : inbox.warnings) n += w.find(needle) != std::string::npos;
+  return n;
+}
+
+constexpr std::int64_t kFluidPeriodNs = 40'000'000;  // the scene's fluid rate, 25 Hz
+constexpr int kMainPerFluid = 4;                      // main 100 Hz
+
+// One fluid period of main steps; returns once its hand-over (stamped at the previous fluid tick)
+// and the valves message after it have arrived. The first period from t = 0 hands nothing over.
+std::int64_t step_fluid_period(ros::ServiceClient& client) {
+  tessera::Step srv;
+  srv.request.steps = kMainPerFluid;
+  EXPECT_TRUE(client.call(srv));
+  const std::int64_t stamp = srv.response.sim_time_ns - kFluidPeriodNs;
+  if (stamp == 0) return stamp;
+  EXPECT_TRUE(wait_for([&] {
+    auto it = inbox.by_stamp_ns.find(stamp);
+    return it != inbox.by_stamp_ns.end() && it->second.valves.size() == 3;
+  })) << "no fluid hand-over published for t = " << stamp << " ns";
+  return stamp;
+}
+
+TEST(Hysteroscopy, CavityPressureFollowsTheComplianceModelAndBadCommandsAreRejected) {
+  ros::NodeHandle nh, pnh("~");
+  std::string scene_path;
+  ASSERT_TRUE(pnh.getParam("scene", scene_path));
+  const tessera::scene::SceneFile scene = tessera::scene::load_scene_file(scene_path);
+  const tessera::fluid::StableFluidsModel model = tessera::fluid::read_stable_fluids_model(scene.find("fluid")->params);
+  const double tau_s = model.hydraulics.compliance_m3_Pa * model.hydraulics.inflow_resistance_Pa_s_m3;
+  const double pump_Pa = 13332.0;
+
+  ros::Subscriber subs[] = {nh.subscribe("tessera/fluid/cavity_pressure", 100, on_pressure),
+                            nh.subscribe("tessera/fluid/valves", 100, on_valves),
+                            nh.subscribe("tessera/fluid/particles", 10, on_cloud),
+                            nh.subscribe("tessera/fluid/slice", 10, on_slice), nh.subscribe("/rosout", 100, on_log)};
+  ros::Publisher valves = nh.advertise<std_msgs::Float64MultiArray>("tessera/fluid/valve_cmd", 10);
+  ros::Publisher pump = nh.advertise<std_msgs::Float64>("tessera/fluid/pump_cmd", 10);
+  ros::ServiceClient step = nh.serviceClient<tessera::Step>("tessera_sim/step");
+  ASSERT_TRUE(step.waitForExistence(ros::Duration(60.0)));
+  const ros::WallTime connect_deadline = ros::WallTime::now() + ros::WallDuration(30.0);
+  auto connected = [&] {
+    for (const auto& s : subs)
+      if (s.getNumPublishers() == 0) return false;
+    return valves.getNumSubscribers() > 0 && pump.getNumSubscribers() > 0;
+  };
+  while (!connected() && ros::WallTime::now() < connect_deadline) ros::WallDuration(0.01).sleep();
+  ASSERT_TRUE(connected());
+
+  auto send_valves = [&](std::vector<double> v) {
+    std_msgs::Float64MultiArray m;
+    m.data = std::move(v);
+    valves.publish(m);
+  };
+  auto send_pump = [&](double p) {
+    std_msgs::Float64 m;
+    m.data = p;
+    pump.publish(m);
+  };
+
+  // --- Filling: outflow shut, pump at 100 mmHg. The command takes effect at the first fluid tick
+  // after it arrives; the valves published with each state say which tick that was.
+  send_valves({1.0, 0.0});
+  send_pump(pump_Pa);
+  std::vector<std::int64_t> stamps;
+  for (int k = 0; k < 41; ++k) {
+    const std::int64_t s = step_fluid_period(step);
+    if (k > 0) stamps.push_back(s);  // the first call hands nothing over (stamp −40 ms)
+  }
+  std::unique_lock<std::mutex> lock(inbox.mutex);
+  std::int64_t t_c_ns = -1;  // start of the first step that ran with the outflow shut
+  for (const std::int64_t s : stamps) {
+    const HandOver& h = inbox.by_stamp_ns.at(s);
+    if (t_c_ns < 0 && h.valves == std::vector<double>{1.0, 0.0, pump_Pa}) t_c_ns = s - kFluidPeriodNs;
+  }
+  ASSERT_GE(t_c_ns, 0) << "the valve command never reached the fluid";
+  ASSERT_LE(t_c_ns, 8 * kFluidPeriodNs) << "the valve command took more than 8 fluid periods to arrive";
+  const double p_c = t_c_ns == 0 ? model.initial_cavity_pressure_Pa : inbox.by_stamp_ns.at(t_c_ns).pressure_Pa;
+  int checked = 0;
+  for (const std::int64_t s : stamps) {
+    if (s <= t_c_ns) continue;
+    const double t = 1e-9 * static_cast<double>(s - t_c_ns);
+    const double expected = pump_Pa + (p_c - pump_Pa) * std::exp(-t / tau_s);
+    EXPECT_NEAR(inbox.by_stamp_ns.at(s).pressure_Pa, expected, 1e-9 * pump_Pa) << "t - t_c = " << t << " s";
+    ++checked;
+  }
+  EXPECT_GE(checked, 30);
+  // The time constant read back from two samples 1.2 s apart.
+  const double p1 = inbox.by_stamp_ns.at(t_c_ns + kFluidPeriodNs).pressure_Pa;
+  const double p2 = inbox.by_stamp_ns.at(t_c_ns + 31 * kFluidPeriodNs).pressure_Pa;
+  EXPECT_NEAR(1.2 / std::log((pump_Pa - p1) / (pump_Pa - p2)), tau_s, 1e-6 * tau_s);
+  EXPECT_GT(p2, 0.6 * pump_Pa);
+
+  // Particles (x, y, z, blood) inside the fluid box and the mid-plane speed slice of the grid.
+  const auto& g = model.grid;
+  EXPECT_EQ(inbox.cloud.header.frame_id, scene.world_frame);
+  ASSERT_GT(inbox.cloud.width, 0u);
+  ASSERT_EQ(inbox.cloud.fields.size(), 4u);
+  EXPECT_EQ(inbox.cloud.fields[3].name, "blood");
+  sensor_msgs::PointCloud2ConstIterator<float> x(inbox.cloud, "x"), blood(inbox.cloud, "blood");
+  for (std::uint32_t i = 0; i < inbox.cloud.width; ++i, ++x, ++blood)
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(x[a], g.origin_m[a]);
+      EXPECT_LE(x[a], g.origin_m[a] + g.spacing_m * g.cells[a]);
+      EXPECT_TRUE(std::isfinite(*blood));
+    }
+  EXPECT_EQ(inbox.slice.encoding, "32FC1");
+  EXPECT_EQ(static_cast<int>(inbox.slice.width), g.nx());
+  EXPECT_EQ(static_cast<int>(inbox.slice.height), g.nz());
+  std::vector<float> speed(inbox.slice.width * inbox.slice.height);
+  ASSERT_EQ(inbox.slice.data.size(), speed.size() * sizeof(float));
+  std::memcpy(speed.data(), inbox.slice.data.data(), inbox.slice.data.size());
+  float max_speed = 0.0f;
+  for (float v : speed) {
+    EXPECT_TRUE(std::isfinite(v) && v >= 0.0f);
+    max_speed = std::max(max_speed, v);
+  }
+  EXPECT_GT(max_speed, 1e-4f) << "the inflow jet should move the fluid";
+  lock.unlock();
+
+  // --- Both valves shut: the pressure (and the distension volume) holds.
+  send_valves({0.0, 0.0});
+  std::vector<std::int64_t> held;
+  for (int k = 0; k < 8; ++k) held.push_back(step_fluid_period(step));
+  lock.lock();
+  std::vector<double> closed;
+  for (const std::int64_t s : held)
+    if (inbox.by_stamp_ns.at(s).valves == std::vector<double>{0.0, 0.0, pump_Pa}) closed.push_back(inbox.by_stamp_ns.at(s).pressure_Pa);
+  ASSERT_GE(closed.size(), 4u) << "the closing command did not reach the fluid within 4 fluid periods";
+  for (double p : closed) EXPECT_NEAR(p, closed.front(), 1e-12 * pump_Pa);
+  EXPECT_GT(closed.front(), p2);
+  lock.unlock();
+
+  // --- Bad commands: each is rejected with a warning naming the field, the last good one is kept.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  send_valves({nan, 1.0});
+  send_valves({0.0, 1.5});
+  send_valves({1.0});
+  send_pump(nan);
+  EXPECT_TRUE(wait_for([] { return count_warnings("inflow_open") >= 1 && count_warnings("outflow_open") >= 1 &&
+                                   count_warnings("expected [inflow_open, outflow_open]") >= 1 &&
+                                   count_warnings("pump_pressure_Pa") >= 1; }));
+  ros::WallDuration(1.1).sleep();  // past the per-field warning throttle
+  send_pump(-5.0);
+  EXPECT_TRUE(wait_for([] { return count_warnings("pump_pressure_Pa") >= 2; }));
+  const std::int64_t after = [&] {
+    std::int64_t s = 0;
+    for (int k = 0; k < 2; ++k) s = step_fluid_period(step);
+    return s;
+  }();
+  lock.lock();
+  EXPECT_EQ(inbox.by_stamp_ns.at(after).valves, (std::vector<double>{0.0, 0.0, pump_Pa}));
+  EXPECT_NEAR(inbox.by_stamp_ns.at(after).pressure_Pa, closed.front(), 1e-12 * pump_Pa);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "hysteroscopy_test");
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  const int rc = RUN_ALL_TESTS();
+  spinner.stop();
+  return rc;
+}
