@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "../support/temp_file.hpp"
 #include "tessera/common/error.hpp"
@@ -120,6 +121,88 @@ TEST(ImplicitContactStiffness, StiffPenaltyOnTheDefaultBlockSettlesAndConverges)
   EXPECT_LT(p5, 0.2 * p4);          // penetration falls with k
   EXPECT_LT(p4, 0.2 * p3);
   EXPECT_LT(p4, 0.05e-3);
+}
+
+}  // namespace
+}  // namespace tessera::world
+
+namespace tessera::world {
+namespace {
+
+const std::string kBlock = "scene: c\nrates_Hz: {main: 500, haptic: 1000}\ncomponents:\n"
+                           "  tissue: {type: corotational_fem, box: {size_m: [0.04, 0.04, 0.02], cells: [8, 8, 4]},"
+                           " young_modulus_Pa: 5000, poisson_ratio: 0.45, rayleigh_alpha_1_s: 2.0,"
+                           " rayleigh_beta_s: 0.005, fixed_below_z_m: 0.0005, solver: cg_lagged}\n";
+
+Simulation block_scene(const std::string& name, const std::string& tool_and_contact) {
+  return Simulation(scene::load_scene_file(test::write_temp_file("tessera_contact_test", name, kBlock + tool_and_contact)),
+                    builtin_registry());
+}
+
+// Lumped rest surface area per node, ⅓ of each adjacent surface triangle (independent of the model's).
+Eigen::VectorXd lumped_area_m2(const tissue::DeformableBody& body) {
+  Eigen::VectorXd A = Eigen::VectorXd::Zero(body.positions_m().cols());
+  const auto& X = body.rest_mesh().positions_m;
+  const auto& s = body.surface_nodes();
+  const auto& T = body.surface_triangles();
+  for (int t = 0; t < T.cols(); ++t) {
+    const Eigen::Vector3d a = X.col(s[T(0, t)]), b = X.col(s[T(1, t)]), c = X.col(s[T(2, t)]);
+    for (int k = 0; k < 3; ++k) A[s[T(k, t)]] += 0.5 * (b - a).cross(c - a).norm() / 3.0;
+  }
+  return A;
+}
+
+// Block on plane in the composed simulation (angioplasty paper eqs. 1–2): a sphere of radius 1 m is a
+// plane over the 40 mm block (0.2 mm sag at its edge). Pressed 1 mm and slid at 10 mm/s, every top
+// node slips once the top face has sheared: the friction work per area grows by μ p ds at each node,
+// so Σ A_i ΔΩ_f,i = μ F_z Δs, and the drag is at most μ F_z.
+TEST(StatefulFriction, SlidingPlaneDragsAtMuNAndOmegaFGrowsAsMuPS) {
+  const double mu = 0.3, z_top = 0.02, R = 1.0;
+  const std::string contact = "  tool: {type: sphere_tool, rate: haptic, radius_m: 1.0, initial_position_m: [0.02, 0.02, 1.03]}\n"
+                              "  contact: {type: node_penalty, rate: haptic, stiffness_N_m: 2000, damping_N_s_m: 0.05,"
+                              " friction_coefficient: 0.3, tangential_stiffness_N_m: 200}\n";
+  Simulation sim = block_scene("plane.yaml", contact);
+  const std::uint64_t start = sim.state_hash();
+  double x = 0.02;
+  for (int i = 1; i <= 50; ++i) {  // press 1 mm in 0.1 s
+    sim.command_tool_pose(at(x, 0.02, z_top + R - 0.001 * i / 50.0));
+    sim.step(1);
+  }
+  sim.step(50);
+  const double v = 0.01, dt = sim.main_dt_s();
+  auto slide = [&](int steps) {
+    for (int i = 0; i < steps; ++i) {
+      x += v * dt;
+      sim.command_tool_pose(at(x, 0.02, z_top + R - 0.001));
+      sim.step(1);
+    }
+  };
+  slide(100);  // the top face shears until it slips
+  const Eigen::VectorXd omega0 = sim.friction_work_density_J_m2();
+  double fz_sum = 0.0, drag_sum = 0.0;
+  const int n = 100;
+  for (int i = 0; i < n; ++i) {
+    slide(1);
+    const ToolWrench w = sim.tool_wrench();
+    fz_sum += w.force_N.z();
+    EXPECT_LE(-w.force_N.x(), 1.02 * mu * w.force_N.z());  // Coulomb: never more than μ N
+    drag_sum += -w.force_N.x();
+  }
+  const Eigen::VectorXd A = lumped_area_m2(*sim.tissue());
+  const double work = A.dot(sim.friction_work_density_J_m2() - omega0);
+  std::printf("drag / (mu Fz) = %.4f, friction work / (mu Fz s) = %.4f, work / (drag s) = %.4f\n", drag_sum / (mu * fz_sum),
+              work / (mu * fz_sum * v * dt), work / (drag_sum * v * dt));
+  // Ω_f = μ p s summed over the contact (measured 0.985). The mean drag the tool reads at the end of
+  // a main period is below μ F_z (measured 0.87): the tool moves at every other haptic tick (one
+  // command per main step), and at the still tick the nodes whose normal load changed re-stick.
+  EXPECT_NEAR(work, mu * fz_sum * v * dt, 0.03 * mu * fz_sum * v * dt);
+  EXPECT_GT(drag_sum, 0.8 * mu * fz_sum);
+  EXPECT_GT(fz_sum / n, 0.0);
+  EXPECT_TRUE((sim.friction_work_density_J_m2().array() >= 0.0).all());
+  // The friction state is part of the state: reset restores it, and μ changes the hash.
+  sim.reset();
+  EXPECT_EQ(sim.state_hash(), start);
+  EXPECT_EQ(sim.friction_work_density_J_m2().cwiseAbs().maxCoeff(), 0.0);
 }
 
 }  // namespace

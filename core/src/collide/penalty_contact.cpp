@@ -12,6 +12,8 @@ void compute_penalty_contact(const PenaltyContactModel& model, const ToolModel& 
   out->torque_on_tool_world_Nm.setZero();
   out->num_contacts = 0;
   out->max_penetration_m = 0.0;
+  out->tunnelled_nodes = 0;
+  out->tool_inside_tissue = false;
   out->contact_nodes.clear();
   out->node_stiffness_N_m.clear();
   out->node_damping_N_s_m.clear();

@@ -1,7 +1,10 @@
 #include "tessera/world/registry.hpp"
 
 #include <cmath>
+#include <optional>
 
+#include "tessera/collide/contact_checks.hpp"
+#include "tessera/collide/friction.hpp"
 #include "tessera/collide/penalty_contact.hpp"
 #include "tessera/fluid/factory.hpp"
 #include "tessera/render/scope_view.hpp"
@@ -54,17 +57,105 @@ ToolSetup make_tool(const scene::Params& p, bool capsule) {
   return t;
 }
 
+// node_penalty: the penalty normal force (penalty_contact.hpp), optionally Coulomb friction on top
+// (friction.hpp: slip increment Δg_i = Δx_i − v_tool(x_i) dt of the tissue node against the tool, Δx_i
+// its displacement since the last contact update (zero between two tissue steps: ẋ_i dt would count a
+// main step's motion at each haptic tick and lag the stick force by half a period, which drove a
+// sustained shear oscillation of the block),
+// normal force N_i = the penalty force, lumped area A_i = ⅓ Σ of the rest surface triangles at i),
+// and the tunnelling and tool-inside checks (contact_checks.hpp). A sticking node's linearisation
+// gains the tangential stiffness k_T (I − n nᵀ), so a stiff stick stays stable in the implicit step.
 class NodePenaltyContact final : public ContactModel {
  public:
-  explicit NodePenaltyContact(collide::PenaltyContactModel model) : model_(model) {}
-  void compute(const collide::ToolModel& tool, const collide::ToolState& state, const tissue::DeformableBody& body,
-               collide::ContactResult* out) const override {
-    collide::compute_penalty_contact(model_, tool, state, body.positions_m(), body.velocities_m_s(),
-                                     body.surface_nodes(), out);
+  NodePenaltyContact(collide::PenaltyContactModel model, std::optional<collide::CoulombFrictionModel> friction,
+                     const tissue::DeformableBody& body)
+      : model_(model), friction_(friction) {
+    const int n = static_cast<int>(body.positions_m().cols());
+    area_m2_.setZero(n);
+    const auto& nodes = body.surface_nodes();
+    const auto& tris = body.surface_triangles();
+    const Eigen::Matrix3Xd& X = body.rest_mesh().positions_m;
+    for (int t = 0; t < tris.cols(); ++t) {
+      const int a = nodes[tris(0, t)], b = nodes[tris(1, t)], c = nodes[tris(2, t)];
+      const double area = 0.5 * (X.col(b) - X.col(a)).cross(X.col(c) - X.col(a)).norm();
+      for (const int i : {a, b, c}) area_m2_[i] += area / 3.0;
+    }
+    reset();
   }
 
+  void update(const collide::ToolModel& tool, const collide::ToolState& state, const tissue::DeformableBody& body,
+              double dt_s, collide::ContactResult* out) override {
+    const Eigen::Matrix3Xd& x = body.positions_m();
+    collide::compute_penalty_contact(model_, tool, state, x, body.velocities_m_s(), body.surface_nodes(), out);
+    if (friction_) apply_friction(state, body, dt_s, out);
+    positions_previous_m_ = x;
+    if (has_previous_)
+      out->tunnelled_nodes = collide::count_tunnelled_nodes(tool, T_world_tool_previous_, state.T_world_tool, x, body.surface_nodes());
+    T_world_tool_previous_ = state.T_world_tool;
+    has_previous_ = true;
+    const Eigen::Vector3d o = state.T_world_tool.translation();
+    if (out->num_contacts == 0) {
+      const Eigen::Matrix3Xd s = x(Eigen::all, body.surface_nodes());
+      const bool in_box = (o.array() >= s.rowwise().minCoeff().array()).all() && (o.array() <= s.rowwise().maxCoeff().array()).all();
+      out->tool_inside_tissue = in_box && collide::inside_closed_surface(o, x, body.surface_triangles(), body.surface_nodes());
+    }
+  }
+
+  void reset() override {
+    friction_state_ = collide::make_friction_state(static_cast<int>(area_m2_.size()));
+    has_previous_ = false;
+    T_world_tool_previous_ = Eigen::Isometry3d::Identity();
+    positions_previous_m_.resize(3, 0);
+  }
+
+  void hash(sim::StateHasher& h) const override {
+    h.add(friction_state_.tangential_force_N);
+    h.add(friction_state_.work_density_J_m2);
+    h.add(has_previous_ ? 1 : 0);
+    h.add(T_world_tool_previous_.matrix());
+    h.add(positions_previous_m_);
+  }
+
+  const Eigen::VectorXd& friction_work_density_J_m2() const override { return friction_state_.work_density_J_m2; }
+
  private:
+  void apply_friction(const collide::ToolState& state, const tissue::DeformableBody& body, double dt_s,
+                      collide::ContactResult* out) {
+    const Eigen::Matrix3Xd& x = body.positions_m();
+    const int n = static_cast<int>(x.cols());
+    normal_.setZero(3, n);
+    normal_force_N_.setZero(n);
+    slip_m_.setZero(3, n);
+    for (const int i : out->contact_nodes) {
+      const double N = out->node_force_N.col(i).norm();
+      normal_.col(i) = out->node_force_N.col(i) / N;
+      normal_force_N_[i] = N;
+      const Eigen::Vector3d moved = has_previous_ ? Eigen::Vector3d(x.col(i) - positions_previous_m_.col(i)) : Eigen::Vector3d::Zero();
+      slip_m_.col(i) = moved - collide::point_velocity(state, x.col(i)) * dt_s;
+    }
+    collide::step_coulomb_friction(*friction_, normal_, normal_force_N_, slip_m_, area_m2_, &friction_state_);
+    const Eigen::Vector3d o = state.T_world_tool.translation();
+    for (std::size_t k = 0; k < out->contact_nodes.size(); ++k) {
+      const int i = out->contact_nodes[k];
+      const Eigen::Vector3d t = friction_state_.tangential_force_N.col(i);
+      out->node_force_N.col(i) += t;
+      out->force_on_tool_world_N -= t;
+      out->torque_on_tool_world_Nm += (x.col(i) - o).cross(-t);
+      if (!friction_state_.slipping[i])
+        out->node_stiffness_N_m[k] += friction_->tangential_stiffness_N_m *
+                                      (Eigen::Matrix3d::Identity() - normal_.col(i) * normal_.col(i).transpose());
+    }
+  }
+
   collide::PenaltyContactModel model_;
+  std::optional<collide::CoulombFrictionModel> friction_;
+  Eigen::VectorXd area_m2_;  // lumped rest surface area per node (zero off the surface)
+  collide::FrictionState friction_state_;
+  bool has_previous_ = false;
+  Eigen::Isometry3d T_world_tool_previous_ = Eigen::Isometry3d::Identity();
+  Eigen::Matrix3Xd positions_previous_m_;  // tissue nodes at the last update
+  Eigen::Matrix3Xd normal_, slip_m_;  // per-update buffers
+  Eigen::VectorXd normal_force_N_;
 };
 
 }  // namespace
@@ -86,7 +177,11 @@ Registry builtin_registry() {
     collide::PenaltyContactModel m;
     m.stiffness_N_m = p.number("stiffness_N_m", scene::Range::positive());
     m.damping_N_s_m = p.number("damping_N_s_m", 0.0, scene::Range::non_negative());
-    return std::make_unique<NodePenaltyContact>(m);
+    std::optional<collide::CoulombFrictionModel> friction;
+    const double mu = p.number("friction_coefficient", 0.0, scene::Range::non_negative());
+    const double k_t = p.number("tangential_stiffness_N_m", m.stiffness_N_m, scene::Range::positive());
+    if (mu > 0.0) friction = collide::CoulombFrictionModel{mu, k_t};
+    return std::make_unique<NodePenaltyContact>(m, friction, *c.tissue);
   });
   r.add<fluid::DistensionFluid>("fluid", "stable_fluids", [](const scene::Params& p, const BuildContext&) {
     return fluid::make_fluid("stable_fluids", p);

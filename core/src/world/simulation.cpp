@@ -53,7 +53,7 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
         g.name, g.rate_Hz,
         [this, steps_tissue, steps_tool, steps_contact, steps_fluid, steps_view](sim::TimeNs t_ns, double dt_s) {
           if (steps_tool) update_tool(dt_s);
-          if (steps_contact) update_contact();
+          if (steps_contact) update_contact(dt_s);
           if (steps_fluid) update_fluid(t_ns, dt_s);
           if (steps_tissue) tissue_->step(dt_s);
           if (steps_view) update_view();  // what the scope sees at the end of this tick
@@ -82,6 +82,7 @@ void Simulation::reset() {
   }
   contact_result_ = collide::ContactResult{};
   if (tissue_) contact_result_.node_force_N.setZero(3, tissue_->positions_m().cols());
+  if (contact_) contact_->reset();
   if (fluid_) {
     wait_fluid();
     fluid_pending_.reset();
@@ -163,7 +164,14 @@ ToolWrench Simulation::tool_wrench() const {
   w.torque_Nm = R_tool_world * contact_result_.torque_on_tool_world_Nm;
   w.num_contacts = contact_result_.num_contacts;
   w.max_penetration_m = contact_result_.max_penetration_m;
+  w.tunnelled_nodes = contact_result_.tunnelled_nodes;
+  w.tool_inside_tissue = contact_result_.tool_inside_tissue;
   return w;
+}
+
+const Eigen::VectorXd& Simulation::friction_work_density_J_m2() const {
+  if (!contact_) throw Error("the scene has no contact", {scene_.file.string(), 0, "components.contact", -1});
+  return contact_->friction_work_density_J_m2();
 }
 
 // The tool jumps to the latest command; its velocity is the finite difference over this update
@@ -177,8 +185,8 @@ void Simulation::update_tool(double dt_s) {
   tool_state_.T_world_tool = T1;
 }
 
-void Simulation::update_contact() {
-  contact_->compute(tool_->model, tool_state_, *tissue_, &contact_result_);
+void Simulation::update_contact(double dt_s) {
+  contact_->update(tool_->model, tool_state_, *tissue_, dt_s, &contact_result_);
   apply_tissue_forces();
 }
 
@@ -264,6 +272,7 @@ std::uint64_t Simulation::state_hash() const {
   h.add(tool_state_.velocity_world_m_s);
   h.add(contact_result_.node_force_N);
   h.add(contact_result_.force_on_tool_world_N);
+  if (contact_) contact_->hash(h);
   if (fluid_) {
     h.add(fluid_outputs_.time_s);
     h.add(fluid_outputs_.hydraulics.cavity_pressure_Pa);

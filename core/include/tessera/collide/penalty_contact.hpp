@@ -34,6 +34,10 @@ struct ContactResult {
   // Linearisation at the nodes that carry a force (order of surface_nodes).
   std::vector<int> contact_nodes;
   std::vector<Eigen::Matrix3d> node_stiffness_N_m, node_damping_N_s_m;
+  // Warnings (contact_checks.hpp), filled by the caller that can see them: surface nodes the tool
+  // passed over in this update, and a tool inside the tissue that no surface node touches.
+  int tunnelled_nodes = 0;
+  bool tool_inside_tissue = false;
 };
 
 // Evaluates the contact for the listed surface nodes; `out` is resized to the node count.

@@ -36,17 +36,25 @@
 #include "tessera/scene/scene_file.hpp"
 #include "tessera/sim/async_step.hpp"
 #include "tessera/sim/scheduler.hpp"
+#include "tessera/sim/state_hash.hpp"
 #include "tessera/tissue/deformable_body.hpp"
 #include "tessera/world/registry.hpp"
 
 namespace tessera::world {
 
-// Tool–tissue contact as a scene component.
+// Tool–tissue contact as a scene component. It owns what it carries from one update to the next
+// (friction forces and stick anchors, the friction-work density Ω_f, the last tool pose for the
+// tunnelling check): reset() restores its start, hash() adds it to the simulation's state hash.
 class ContactModel {
  public:
   virtual ~ContactModel() = default;
-  virtual void compute(const collide::ToolModel& tool, const collide::ToolState& state,
-                       const tissue::DeformableBody& body, collide::ContactResult* out) const = 0;
+  // One update over dt_s [s], the period of the contact's rate group.
+  virtual void update(const collide::ToolModel& tool, const collide::ToolState& state,
+                      const tissue::DeformableBody& body, double dt_s, collide::ContactResult* out) = 0;
+  virtual void reset() = 0;
+  virtual void hash(sim::StateHasher& h) const = 0;
+  // Ω_f = ∫ τ_f · v dt per tissue node [J/m²] (zero off the surface, and everywhere without friction).
+  virtual const Eigen::VectorXd& friction_work_density_J_m2() const = 0;
 };
 
 // A tool component: its shape and where it starts.
@@ -68,6 +76,8 @@ struct ToolWrench {
   Eigen::Vector3d torque_Nm = Eigen::Vector3d::Zero();
   int num_contacts = 0;
   double max_penetration_m = 0.0;
+  int tunnelled_nodes = 0;          // surface nodes the tool passed over in the last update (a warning)
+  bool tool_inside_tissue = false;  // the tool is inside the tissue and touches no surface node (a warning)
 };
 
 enum class FluidThreading { kInline, kLockStep, kRealTime };
@@ -119,6 +129,8 @@ class Simulation {
   const collide::ToolModel& tool() const;
   const collide::ToolState& tool_state() const;
   ToolWrench tool_wrench() const;
+  // The contact's friction-work density Ω_f per tissue node [J/m²]; Error without a contact component.
+  const Eigen::VectorXd& friction_work_density_J_m2() const;
 
   // Distension fluid commands, used from the next fluid tick on (out-of-range or non-finite values
   // throw Error and change nothing). No effect without fluid.
@@ -155,7 +167,7 @@ class Simulation {
  private:
   std::unique_ptr<sim::Scheduler> make_scheduler();
   void update_tool(double dt_s);
-  void update_contact();
+  void update_contact(double dt_s);
   void update_fluid(sim::TimeNs t_ns, double dt_s);
   FluidOutputs step_fluid(const FluidInputs& in);
   void take_fluid_outputs(FluidOutputs out);
