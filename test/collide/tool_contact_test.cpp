@@ -77,3 +77,28 @@ TEST(PenaltyContact, DampingNeverPulls) {
 
 }  // namespace
 }  // namespace tessera::collide
+
+namespace tessera::collide {
+namespace {
+
+// Zero-thickness contacts: a node exactly on the sphere carries no force, one 1e-12 m inside carries
+// k · 1e-12 (the force is continuous at first touch), and a node exactly at the centre, where the
+// normal is undefined, gets the finite k R along the documented fallback (+x of the tool).
+TEST(PenaltyContact, ZeroThicknessAndCentreContactsAreFiniteAndContinuous) {
+  const ToolModel sphere{"s", 0.01, 0.0};
+  ToolState s;
+  Eigen::Matrix3Xd x(3, 3);
+  x << 0.01, 0.01 - 1e-12, 0.0,
+       0.0,  0.0,          0.0,
+       0.0,  0.0,          0.0;
+  ContactResult r;
+  compute_penalty_contact({1e6, 0.0}, sphere, s, x, Eigen::Matrix3Xd::Zero(3, 3), {0, 1, 2}, &r);
+  EXPECT_EQ(r.node_force_N.col(0).norm(), 0.0);
+  EXPECT_NEAR(r.node_force_N.col(1).x(), 1e6 * 1e-12, 1e-9);
+  EXPECT_NEAR((r.node_force_N.col(2) - Eigen::Vector3d(1e6 * 0.01, 0, 0)).norm(), 0.0, 1e-9);
+  EXPECT_TRUE(r.node_force_N.allFinite());
+  EXPECT_EQ(r.num_contacts, 2);
+}
+
+}  // namespace
+}  // namespace tessera::collide

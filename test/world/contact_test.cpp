@@ -207,3 +207,101 @@ TEST(StatefulFriction, SlidingPlaneDragsAtMuNAndOmegaFGrowsAsMuPS) {
 
 }  // namespace
 }  // namespace tessera::world
+
+namespace tessera::world {
+namespace {
+
+std::string probe(double radius_m, double k_N_m, const Eigen::Vector3d& start) {
+  return "  tool: {type: sphere_tool, rate: haptic, radius_m: " + std::to_string(radius_m) + ", initial_position_m: [" +
+         std::to_string(start.x()) + ", " + std::to_string(start.y()) + ", " + std::to_string(start.z()) + "]}\n"
+         "  contact: {type: node_penalty, rate: haptic, stiffness_N_m: " + std::to_string(k_N_m) + ", damping_N_s_m: 0.05}\n";
+}
+
+struct Traverse {
+  long tunnelled = 0;
+  double max_force_N = 0.0, max_penetration_m = 0.0;
+};
+
+// The probe crosses the block 3 mm deep at 1 m/s (one command per main step, so 2 mm jumps at every
+// other haptic tick). Every main step: the state stays finite, the force is bounded by the penalty
+// law (|F| ≤ k · contacts · max penetration + c · contacts · relative speed) and its change between
+// two steps stays within the jump limit of a Lipschitz penalty: each node force changes by at most
+// 2k (|Δx_tool| + |Δx_node|) + c (|Δv_tool| + |Δv_node|) (the factor 2 covers the turning normal
+// while the penetration is below half the radius), summed over the nodes in contact at either end.
+Traverse traverse(double radius_m, double k_N_m, double depth_m) {
+  const double z = 0.02 + radius_m - depth_m, c = 0.05, v = 1.0;
+  Simulation sim = block_scene("fast.yaml", probe(radius_m, k_N_m, {-0.01, 0.02, z}));
+  Traverse out;
+  ToolWrench prev = sim.tool_wrench();
+  Eigen::Matrix3Xd x_prev = sim.tissue()->positions_m(), v_prev = sim.tissue()->velocities_m_s();
+  Eigen::Vector3d tool_prev = sim.tool_state().T_world_tool.translation(), vt_prev = Eigen::Vector3d::Zero();
+  for (double x = -0.01; x < 0.05; x += v * sim.main_dt_s()) {
+    sim.command_tool_pose(at(x, 0.02, z));
+    sim.step(1);
+    const ToolWrench w = sim.tool_wrench();
+    const auto& xs = sim.tissue()->positions_m();
+    const auto& vs = sim.tissue()->velocities_m_s();
+    EXPECT_TRUE(xs.allFinite() && vs.allFinite() && w.force_N.allFinite() && w.torque_Nm.allFinite());
+    const double dx_node = (xs - x_prev).colwise().norm().maxCoeff(), dv_node = (vs - v_prev).colwise().norm().maxCoeff();
+    const Eigen::Vector3d tool = sim.tool_state().T_world_tool.translation(), vt = sim.tool_state().velocity_world_m_s;
+    const double v_rel_max = vs.colwise().norm().maxCoeff() + 2.0 * v;
+    EXPECT_LE(w.force_N.norm(), w.num_contacts * (k_N_m * w.max_penetration_m + c * v_rel_max) * (1 + 1e-9));
+    const double jump_limit = (prev.num_contacts + w.num_contacts) *
+                              (2.0 * k_N_m * ((tool - tool_prev).norm() + dx_node) + c * ((vt - vt_prev).norm() + 2.0 * v + dv_node));
+    EXPECT_LE((w.force_N - prev.force_N).norm(), jump_limit * (1 + 1e-9) + 1e-12) << "x = " << x;
+    out.tunnelled = w.tunnelled_nodes;
+    out.max_force_N = std::max(out.max_force_N, w.force_N.norm());
+    out.max_penetration_m = std::max(out.max_penetration_m, w.max_penetration_m);
+    prev = w;
+    x_prev = xs;
+    v_prev = vs;
+    tool_prev = tool;
+    vt_prev = vt;
+  }
+  return out;
+}
+
+TEST(ContactExtremes, ProbeCrossingTissueAtOneMetrePerSecondStaysFiniteBoundedAndContinuous) {
+  const Traverse r = traverse(0.005, 2000.0, 0.003);
+  EXPECT_EQ(r.tunnelled, 0);  // 2 mm per update is less than half the 5 mm radius
+  EXPECT_GT(r.max_force_N, 0.0);
+  EXPECT_LT(r.max_penetration_m, 0.002);  // never deeper than one update's travel: no runaway
+}
+
+TEST(ContactExtremes, MegaNewtonPerMetrePenaltyAtOneMetrePerSecondStaysFiniteAndBounded) {
+  const Traverse r = traverse(0.005, 1e6, 0.003);
+  EXPECT_EQ(r.tunnelled, 0);
+  EXPECT_LT(r.max_penetration_m, 0.002);  // never deeper than one update's travel: no runaway
+}
+
+// A 0.5 mm needle at 1 m/s moves 2 mm, four radii, per update: it passes over surface nodes without
+// touching them, and the contact says so instead of tunnelling silently.
+TEST(ContactExtremes, ThinToolTunnellingIsReported) {
+  const Traverse r = traverse(0.0005, 2000.0, 0.0003);
+  EXPECT_GT(r.tunnelled, 0);
+}
+
+// A probe that starts inside the block touches no surface node: no force, and a warning.
+TEST(ContactExtremes, ToolStartingDeepInsideIsFlaggedAndPushesNothing) {
+  Simulation sim = block_scene("deep.yaml", probe(0.002, 2000.0, {0.02, 0.02, 0.01}));
+  sim.step(5);
+  ToolWrench w = sim.tool_wrench();
+  EXPECT_TRUE(w.tool_inside_tissue);
+  EXPECT_EQ(w.num_contacts, 0);
+  EXPECT_EQ(w.force_N.norm(), 0.0);
+  // Pulled out through the top face: contact while crossing, then free and no longer flagged.
+  bool touched = false;
+  for (double z = 0.01; z < 0.03; z += 0.0002) {
+    sim.command_tool_pose(at(0.02, 0.02, z));
+    sim.step(1);
+    w = sim.tool_wrench();
+    ASSERT_TRUE(w.force_N.allFinite() && sim.tissue()->positions_m().allFinite());
+    touched = touched || w.num_contacts > 0;
+  }
+  EXPECT_TRUE(touched);
+  EXPECT_FALSE(w.tool_inside_tissue);
+  EXPECT_EQ(w.num_contacts, 0);
+}
+
+}  // namespace
+}  // namespace tessera::world

@@ -83,6 +83,7 @@ void Simulation::reset() {
   contact_result_ = collide::ContactResult{};
   if (tissue_) contact_result_.node_force_N.setZero(3, tissue_->positions_m().cols());
   if (contact_) contact_->reset();
+  tunnelled_nodes_ = 0;
   if (fluid_) {
     wait_fluid();
     fluid_pending_.reset();
@@ -164,7 +165,7 @@ ToolWrench Simulation::tool_wrench() const {
   w.torque_Nm = R_tool_world * contact_result_.torque_on_tool_world_Nm;
   w.num_contacts = contact_result_.num_contacts;
   w.max_penetration_m = contact_result_.max_penetration_m;
-  w.tunnelled_nodes = contact_result_.tunnelled_nodes;
+  w.tunnelled_nodes = tunnelled_nodes_;
   w.tool_inside_tissue = contact_result_.tool_inside_tissue;
   return w;
 }
@@ -187,6 +188,7 @@ void Simulation::update_tool(double dt_s) {
 
 void Simulation::update_contact(double dt_s) {
   contact_->update(tool_->model, tool_state_, *tissue_, dt_s, &contact_result_);
+  tunnelled_nodes_ += contact_result_.tunnelled_nodes;
   apply_tissue_forces();
 }
 

@@ -76,7 +76,7 @@ struct ToolWrench {
   Eigen::Vector3d torque_Nm = Eigen::Vector3d::Zero();
   int num_contacts = 0;
   double max_penetration_m = 0.0;
-  int tunnelled_nodes = 0;          // surface nodes the tool passed over in the last update (a warning)
+  long tunnelled_nodes = 0;         // surface nodes the tool passed over since reset (a warning count)
   bool tool_inside_tissue = false;  // the tool is inside the tissue and touches no surface node (a warning)
 };
 
@@ -197,6 +197,7 @@ class Simulation {
   Eigen::Isometry3d T_world_tool_command_ = Eigen::Isometry3d::Identity();
   collide::ToolState tool_state_;
   collide::ContactResult contact_result_;
+  long tunnelled_nodes_ = 0;  // Σ over contact updates since reset
 };
 
 }  // namespace tessera::world
