@@ -5,9 +5,12 @@
 //     machine is shared), and the incisor-trajectory error of each against the RK4
 //     reference at 0.1 ms, on the wide-gape task (data/jaw/tasks/wide_gape.yaml);
 //  2. step-size convergence: incisor error vs the reference for one Bullet step per dt (no sub-steps);
-//  3. stability: the largest stable single step per solver with all muscles at full activation, for
-//     membrane stiffness 6 000 and 60 000 N/m.
+//  3. stability: the largest stable single step per solver, at rest drive and with all muscles at full
+//     activation, for membrane stiffness 6 000 and 60 000 N/m (stiff membranes);
+//  4. dental contact model: cost and total bite force of the single incisor row vs the N-point (incisor +
+//     molars) contact on the close task.
 // Prints figures; asserts nothing. Usage: bench_jaw_solver [task.yaml]
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -127,35 +130,68 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
 
-    std::printf("\n3. Largest stable single step, all muscles at full activation, 0.5 s\n");
-    for (double k : {6000.0, 60000.0}) {
-      JawModel m = model;
-      for (Strand& st : m.strands) st.stiffness_N_per_m = std::max(st.stiffness_N_per_m, k);
-      std::printf("membrane k >= %.0f N/m:", k);
-      for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kReferenceRK4, Solver::kImplicit}) {
-        double stable = 0.0;
-        for (double dt : {0.05e-3, 0.1e-3, 0.2e-3, 0.3e-3, 0.5e-3, 0.7e-3, 1e-3, 1.5e-3, 2e-3, 3e-3, 5e-3, 10e-3, 20e-3}) {
-          SimOptions o;
-          o.solver = s;
-          o.max_substep_s = dt;
-          bool ok = true;
-          try {
-            JawSimulator sim(m, o);
-            sim.excitations().set_all(1.0);
-            const int n = static_cast<int>(std::lround(0.5 / dt));
-            for (int i = 0; i < n && ok; ++i) {
-              sim.step(dt);
-              ok = sim.constraint_violation_m() < 1e-3 && sim.mechanical_energy_J() < 10.0;
+    std::printf("\n3. Largest stable single step (0.5 s; unstable = non-finite, constraint error > 1 mm or energy > 10 J)\n");
+    for (bool full : {false, true})
+      for (double k : {6000.0, 60000.0}) {
+        JawModel m = model;
+        for (Strand& st : m.strands)
+          if (!st.tension_only) st.stiffness_N_per_m = std::max(st.stiffness_N_per_m, k);
+        std::printf("%-22s membranes k >= %5.0f N/m:", full ? "all muscles at 100 %," : "rest drive (0.04 %),", k);
+        for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kReferenceRK4, Solver::kImplicit}) {
+          double stable = 0.0;
+          for (double dt : {0.05e-3, 0.1e-3, 0.2e-3, 0.3e-3, 0.5e-3, 0.7e-3, 1e-3, 1.5e-3, 2e-3, 3e-3, 5e-3, 10e-3, 20e-3}) {
+            SimOptions o;
+            o.solver = s;
+            o.max_substep_s = dt;
+            bool ok = true;
+            try {
+              JawSimulator sim(m, o);
+              if (full)
+                sim.excitations().set_all(1.0);
+              else
+                sim.excitations().set("closers", 0.0004);
+              const int n = static_cast<int>(std::lround(0.5 / dt));
+              for (int i = 0; i < n && ok; ++i) {
+                sim.step(dt);
+                ok = sim.constraint_violation_m() < 1e-3 && sim.mechanical_energy_J() < 10.0;
+              }
+            } catch (const tessera::Error&) {
+              ok = false;
             }
-          } catch (const tessera::Error&) {
-            ok = false;
+            if (!ok) break;
+            stable = dt;
           }
-          if (!ok) break;
-          stable = dt;
+          std::printf("  %s %.2f ms", solver_name(s), stable * 1e3);
         }
-        std::printf("  %s %.2f ms", solver_name(s), stable * 1e3);
+        std::printf("\n");
       }
-      std::printf("\n");
+
+    std::printf("\n4. Dental contact model on the close task (dt 1 ms): single incisor row vs incisor + two molars\n");
+    std::printf("%-8s %14s %14s %16s %16s\n", "solver", "1-pt ms/step", "3-pt ms/step", "1-pt bite_N", "3-pt sum_N");
+    const JawTask close = load_jaw_task(jaw_data_dir() / "tasks" / "close.yaml");
+    JawModel single = model;
+    single.planes.erase(std::remove_if(single.planes.begin(), single.planes.end(),
+                                       [](const PlaneConstraint& p) { return p.name.rfind("bite_molar", 0) == 0; }),
+                        single.planes.end());
+    for (Solver s : {Solver::kSequentialImpulse, Solver::kDantzig, Solver::kLemke, Solver::kImplicit}) {
+      JawTask t = close;
+      t.options.solver = s;
+      double ms[2], force[2];
+      int i = 0;
+      for (const JawModel* m : std::initializer_list<const JawModel*>{&single, &model}) {
+        const Run r = run(*m, t);
+        ms[i] = r.cpu_s / (close.duration_s / close.dt_s) * 1e3;
+        JawSimulator sim(*m, t.options);
+        for (long k = 0; k < std::lround(close.duration_s / close.dt_s); ++k) {
+          for (const auto& [name, timeline] : close.excitation) sim.excitations().set(name, timeline.at(sim.time_s()));
+          sim.step(close.dt_s);
+        }
+        force[i] = 0.0;
+        for (std::size_t c = 0; c < m->planes.size(); ++c)
+          if (m->planes[c].name.rfind("bite", 0) == 0) force[i] += sim.constraint_reactions()[c].force_N.norm();
+        ++i;
+      }
+      std::printf("%-8s %14.4f %14.4f %16.2f %16.2f\n", solver_name(s), ms[0], ms[1], force[0], force[1]);
     }
   } catch (const tessera::Error& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
