@@ -3,6 +3,7 @@
 //
 // Parameters (private):
 //   ~tool_diameter_m   physical shaft diameter (default 0.005)
+//   ~temporal_filter   also run vision::TipFilter over the frames, by image stamp (default false)
 // Topics: subscribes  laparoscope/image_raw        (sensor_msgs/Image; rgb8, bgr8, rgba8 or bgra8, via cv_bridge)
 //                     laparoscope/camera_info      (sensor_msgs/CameraInfo; plumb_bob or no distortion)
 //                     laparoscope/trocar_position  (geometry_msgs/PointStamped, the trocar in the camera frame)
@@ -10,6 +11,8 @@
 //                                       the tip; roll is unobservable and set by the shortest rotation),
 //                                       only for frames where the tool was found
 //                     tool/tip_vanishing_point, tool/tip_apparent_width (geometry_msgs/PointStamped)
+//                     tool/pose_filtered (geometry_msgs/PoseStamped, with ~temporal_filter: every frame once
+//                                       the filter has started, predicted through frames without the tool)
 //                     tool/confidence  (std_msgs/Float64 in [0, 1], every frame; 0 = not found)
 //                     tool/status      (std_msgs/String, every frame: "found" or why not)
 // All in the image's frame and stamp. A frame is dropped with a warning (throttled per reason) when it
@@ -35,6 +38,7 @@
 #include <string>
 
 #include "tessera/common/error.hpp"
+#include "tessera/vision/tip_filter.hpp"
 #include "tessera/vision/tracker.hpp"
 
 namespace {
@@ -69,6 +73,8 @@ class ToolTracker {
   ToolTracker(ros::NodeHandle& nh, ros::NodeHandle& pnh) : diameter_m_(pnh.param("tool_diameter_m", 0.005)) {
     if (!(diameter_m_ > 0)) throw Error("must be positive", ErrorContext{"", 0, "~tool_diameter_m", -1});
     pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("tool/pose", 10);
+    use_filter_ = pnh.param("temporal_filter", false);
+    if (use_filter_) filtered_pub_ = nh.advertise<geometry_msgs::PoseStamped>("tool/pose_filtered", 10);
     vp_pub_ = nh.advertise<geometry_msgs::PointStamped>("tool/tip_vanishing_point", 10);
     width_pub_ = nh.advertise<geometry_msgs::PointStamped>("tool/tip_apparent_width", 10);
     confidence_pub_ = nh.advertise<std_msgs::Float64>("tool/confidence", 10);
@@ -117,9 +123,12 @@ class ToolTracker {
         p.trocar_camera_m = *trocar_camera_m_;
         p.tool_diameter_m = diameter_m_;
         tracker_ = std::make_unique<vision::Tracker>(p);
+        if (use_filter_) filter_ = std::make_unique<vision::TipFilter>(p.trocar_camera_m, p.camera.fx_px);
       }
       const cv_bridge::CvImageConstPtr rgb = cv_bridge::toCvShare(msg, enc::RGB8);
-      publish(msg->header, tracker_->track(rgb->image));
+      const vision::TrackResult r = tracker_->track(rgb->image);
+      publish(msg->header, r);
+      if (filter_) filter(msg->header, r);
     } catch (const Error& e) {
       warn("image", e);
     } catch (const cv_bridge::Exception& e) {
@@ -153,6 +162,25 @@ class ToolTracker {
     if (r.apparent_width.valid) point(width_pub_, r.apparent_width.tip_m);
   }
 
+  void filter(const std_msgs::Header& header, const vision::TrackResult& r) {
+    vision::FilteredTip out;
+    try {
+      out = filter_->update(header.stamp.toSec(), &r);
+    } catch (const Error& e) {  // the stamps went back (e.g. a bag restarted): start again
+      warn("frame for the temporal filter", e);
+      filter_->reset();
+      out = filter_->update(header.stamp.toSec(), &r);
+    }
+    if (!out.valid) return;
+    geometry_msgs::PoseStamped pose;
+    pose.header = header;
+    const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), out.axis);
+    pose.pose.position.x = out.tip_m.x(), pose.pose.position.y = out.tip_m.y(), pose.pose.position.z = out.tip_m.z();
+    pose.pose.orientation.w = q.w(), pose.pose.orientation.x = q.x();
+    pose.pose.orientation.y = q.y(), pose.pose.orientation.z = q.z();
+    filtered_pub_.publish(pose);
+  }
+
   static bool same(const render::CameraModel& a, const render::CameraModel& b) {
     return a.width_px == b.width_px && a.height_px == b.height_px && a.fx_px == b.fx_px && a.fy_px == b.fy_px &&
            a.cx_px == b.cx_px && a.cy_px == b.cy_px && a.distortion.k1 == b.distortion.k1 &&
@@ -174,6 +202,9 @@ class ToolTracker {
   std::optional<render::CameraModel> camera_;
   std::optional<Eigen::Vector3d> trocar_camera_m_;
   std::unique_ptr<vision::Tracker> tracker_;
+  bool use_filter_ = false;
+  std::unique_ptr<vision::TipFilter> filter_;
+  ros::Publisher filtered_pub_;
   ros::Publisher pose_pub_, vp_pub_, width_pub_, confidence_pub_, status_pub_;
   ros::Subscriber info_sub_, trocar_sub_, image_sub_;
   std::map<std::string, ros::WallTime> last_warning_;

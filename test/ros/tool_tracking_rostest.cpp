@@ -1,8 +1,8 @@
 // rostest: endoscope_camera renders commanded instrument poses, tool_tracker finds the tip in its
 // images; the tracked tip is within 1 mm of the rendered ground truth (noise-free renders), the ground
-// truth is the commanded tip, a tip outside the view gives "not found" and no pose, and bad images
-// (wrong encoding, empty, wrong size) and bad pose commands are dropped with a warning while both
-// nodes keep working.
+// truth is the commanded tip, the temporal filter settles within 1 mm too, a tip outside the view
+// gives "not found" and no pose, and bad images (wrong encoding, empty, wrong size) and bad pose
+// commands are dropped with a warning while both nodes keep working.
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
@@ -26,7 +26,7 @@ using tessera::render::TrocarState;
 
 struct Inbox {
   std::mutex mutex;
-  std::map<ros::Time, Eigen::Vector3d> truth, tracked;  // by image stamp
+  std::map<ros::Time, Eigen::Vector3d> truth, tracked, filtered;  // by image stamp
   std::vector<std::string> statuses;
   std::map<std::string, std::vector<std::string>> warnings;  // by node
 };
@@ -42,6 +42,10 @@ void on_truth(const geometry_msgs::PoseStamped::ConstPtr& m) {
 void on_tracked(const geometry_msgs::PoseStamped::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
   inbox.tracked[m->header.stamp] = position(*m);
+}
+void on_filtered(const geometry_msgs::PoseStamped::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.filtered[m->header.stamp] = position(*m);
 }
 void on_status(const std_msgs::String::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
@@ -110,6 +114,7 @@ class ToolTracking : public ::testing::Test {
     image_ = nh_.advertise<sensor_msgs::Image>("laparoscope/image_raw", 10);
     subs_.push_back(nh_.subscribe("laparoscope/tool_tip_ground_truth", 100, on_truth));
     subs_.push_back(nh_.subscribe("tool/pose", 100, on_tracked));
+    subs_.push_back(nh_.subscribe("tool/pose_filtered", 100, on_filtered));
     subs_.push_back(nh_.subscribe("tool/status", 100, on_status));
     subs_.push_back(nh_.subscribe("/rosout", 100, on_log));
     ASSERT_TRUE(wait_for([&] { return cmd_.getNumSubscribers() > 0 && image_.getNumSubscribers() > 0; }));
@@ -144,12 +149,27 @@ TEST_F(ToolTracking, TracksRenderedPosesWithinOneMillimetre) {
     const Eigen::Vector3d tip = spec_.T_world_camera.inverse() * T.translation();
     ASSERT_FALSE(frame_showing(tip).isZero()) << "no frame rendered the commanded tip " << tip.transpose();
     const ros::Time stamp = tracked_frame_showing(tip);
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      ASSERT_FALSE(stamp.isZero()) << "no frame of tip " << tip.transpose() << " tracked; last status: "
+                                   << (inbox.statuses.empty() ? "none" : inbox.statuses.back());
+      const double error_m = (inbox.tracked[stamp] - tip).norm();
+      std::printf("board point (%.3f, %.3f): tracked tip error %.3f mm\n", xy.x(), xy.y(), 1e3 * error_m);
+      EXPECT_LT(error_m, 1e-3) << "board point " << xy.transpose();
+    }
+    // The temporal filter follows the jump to this pose (restart after max_rejections frames) and
+    // settles on it: its third frame showing the pose is within 1 mm too.
+    std::vector<ros::Time> settled;
+    ASSERT_TRUE(wait_for([&] {
+      settled.clear();
+      for (const auto& [t, p] : inbox.filtered) {
+        const auto it = inbox.truth.find(t);
+        if (it != inbox.truth.end() && (it->second - tip).norm() < 1e-9) settled.push_back(t);
+      }
+      return settled.size() >= 3;
+    })) << "tool/pose_filtered did not settle on the pose";
     std::lock_guard<std::mutex> l(inbox.mutex);
-    ASSERT_FALSE(stamp.isZero()) << "no frame of tip " << tip.transpose() << " tracked; last status: "
-                                 << (inbox.statuses.empty() ? "none" : inbox.statuses.back());
-    const double error_m = (inbox.tracked[stamp] - tip).norm();
-    std::printf("board point (%.3f, %.3f): tracked tip error %.3f mm\n", xy.x(), xy.y(), 1e3 * error_m);
-    EXPECT_LT(error_m, 1e-3) << "board point " << xy.transpose();
+    EXPECT_LT((inbox.filtered[settled[2]] - tip).norm(), 1e-3) << "filtered, board point " << xy.transpose();
   }
 }
 

@@ -110,7 +110,7 @@ TEST(TipFilter, GatesAnOutlierAndRestartsAfterAJump) {
   const vision::TrackResult good = measured(path(i * dt), 0.3e-3);
   EXPECT_TRUE(filter.update(i * dt, &good).measurement_used);
   ++i;
-  // The tool really jumps 20 mm sideways and stays: the 5th consecutive rejection (max_rejections)
+  // The tool really jumps 20 mm sideways and stays: the max_rejections-th consecutive rejection
   // restarts the filter on that frame, and it follows from there.
   const Eigen::Vector3d jump(0.02, 0, 0);
   vision::FilteredTip out;
@@ -120,7 +120,7 @@ TEST(TipFilter, GatesAnOutlierAndRestartsAfterAJump) {
     out = filter.update(i * dt, &r);
     if (out.measurement_used && first_used < 0) first_used = k;
   }
-  EXPECT_EQ(first_used, 4);
+  EXPECT_EQ(first_used, vision::TipFilterParams{}.max_rejections - 1);
   EXPECT_LT((out.tip_m - (path((i - 1) * dt) + jump)).norm(), 1e-3);
 }
 

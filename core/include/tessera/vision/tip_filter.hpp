@@ -31,7 +31,7 @@ struct TipFilterParams {
   double q_insertion_m2_per_s3 = 5e-4;  // q_s
   double lateral_sigma_px = 0.3;    // tip image position noise across the ray
   double gate_chi2 = 16.27;
-  int max_rejections = 5;
+  int max_rejections = 2;           // a real jump (or a sharp turn) is followed from its 2nd frame
   double max_gap_s = 0.5;
 };
 
