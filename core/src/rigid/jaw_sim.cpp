@@ -760,6 +760,7 @@ void JawSimulator::set_state(const JawState& state) {
     throw Error("state does not match the model (body or muscle count)");
   state_ = state;
   backend_->load(state_);
+  reported_stale_ = true;
 }
 
 std::vector<std::string> JawSimulator::constraint_names() const {
@@ -843,8 +844,15 @@ double JawSimulator::mechanical_energy_J() const {
   return e;
 }
 
+void JawSimulator::refresh_reported() const {
+  if (!reported_stale_) return;
+  std::vector<Eigen::Vector3d> f, t;
+  force_elements(state_, f, t);
+  reported_stale_ = false;
+}
+
 void JawSimulator::force_elements(const JawState& s, std::vector<Eigen::Vector3d>& force_N,
-                                  std::vector<Eigen::Vector3d>& torque_Nm) {
+                                  std::vector<Eigen::Vector3d>& torque_Nm) const {
   force_N.resize(model_.bodies.size());
   torque_Nm.resize(model_.bodies.size());
   for (std::size_t i = 0; i < external_.size(); ++i) force_N[i] = external_[i].force_N, torque_Nm[i] = external_[i].torque_Nm;
@@ -905,6 +913,7 @@ void JawSimulator::step(double dt_s) {
   if (!(dt_s > 0.0 && std::isfinite(dt_s))) throw Error("step dt_s must be positive and finite");
   const int n = std::max(1, static_cast<int>(std::ceil(dt_s / options_.max_substep_s - 1e-9)));
   const double h = dt_s / n;
+  reported_stale_ = true;  // the sub-steps evaluate the force elements at their own states
   const Eigen::VectorXd& e = excitations_.values();
   for (int k = 0; k < n; ++k) {
     if (options_.activation_dynamics) {
@@ -919,8 +928,6 @@ void JawSimulator::step(double dt_s) {
     state_.time_s += h;
     check_finite();
   }
-  std::vector<Eigen::Vector3d> f, t;
-  force_elements(state_, f, t);
 }
 
 void JawSimulator::check_finite() const {

@@ -105,27 +105,30 @@ class JawSimulator {
   double bite_distance_m() const;                 // signed g_b (≥ 0 apart, < 0 penetrating)
   double constraint_violation_m() const;          // max |g| of the bilateral rows and max(−g_b, 0)
 
-  const Eigen::VectorXd& muscle_forces_N() const { return forces_N_; }
-  const Eigen::VectorXd& muscle_lengths_m() const { return lengths_m_; }
-  const Eigen::VectorXd& strand_forces_N() const { return strand_forces_N_; }
+  // Muscle tensions and lengths, strand forces at the current state (evaluated on first use after a step).
+  const Eigen::VectorXd& muscle_forces_N() const { return refresh_reported(), forces_N_; }
+  const Eigen::VectorXd& muscle_lengths_m() const { return refresh_reported(), lengths_m_; }
+  const Eigen::VectorXd& strand_forces_N() const { return refresh_reported(), strand_forces_N_; }
   // One per model plane (tmj_right, tmj_left, fossa_right, fossa_left, bite, bite_molar_right, bite_molar_left)
   // then one per hinge.
   const std::vector<Wrench>& constraint_reactions() const { return reactions_; }
   std::vector<std::string> constraint_names() const;
   // Muscles whose origin and insertion met (force set to zero) in the last force evaluation.
-  int degenerate_muscles() const { return degenerate_; }
+  int degenerate_muscles() const { return refresh_reported(), degenerate_; }
   // Kinetic + gravitational + strand energy (muscle work is not stored energy).
   double mechanical_energy_J() const;
 
   // Generalised forces of muscles, strands and external wrenches on every body at `state` (world force
-  // and torque about the COM); updates the reported muscle forces/lengths. Used by every integrator.
+  // and torque about the COM); leaves the muscle forces/lengths at `state` in the reported values. Used by
+  // every integrator.
   void force_elements(const JawState& state, std::vector<Eigen::Vector3d>& force_N,
-                      std::vector<Eigen::Vector3d>& torque_Nm);
+                      std::vector<Eigen::Vector3d>& torque_Nm) const;
 
   struct Backend;
 
  private:
   void check_finite() const;  // throws tessera::Error naming the first non-finite body
+  void refresh_reported() const;  // force elements at state_ if a step or set_state made them stale
 
   const JawModel& model_;
   SimOptions options_;
@@ -134,10 +137,11 @@ class JawSimulator {
   Eigen::Isometry3d T_world_skull_;
   std::vector<Eigen::Isometry3d> T_world_ground_;  // per body, for ground bodies
   JawState state_;
-  Eigen::VectorXd forces_N_, lengths_m_, strand_forces_N_;
+  mutable Eigen::VectorXd forces_N_, lengths_m_, strand_forces_N_;
+  mutable bool reported_stale_ = false;
   std::vector<Wrench> external_;  // per body, world frame, torque about the COM
   std::vector<Wrench> reactions_;
-  int degenerate_ = 0;
+  mutable int degenerate_ = 0;
   std::unique_ptr<Backend> backend_;
   friend struct BulletBackend;
   friend struct ConstraintKinematics;
