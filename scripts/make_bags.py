@@ -8,12 +8,13 @@
   lap_sweep.bag    8 s at 30 Hz on /tessera/instrument/pose_cmd: the laparoscopic instrument pivoting
                    about the trocar of render::default_lap_scene (pitch ±0.12 rad, yaw ±0.15 rad,
                    insertion 95 ± 12 mm, rolling), for launch/lap_tracking.launch.
-  hysteroscope_survey.bag  8 s for launch/hysteroscopy.launch (data/scenes/hysteroscopy.yaml):
+  hysteroscope_survey.bag  6 s for launch/hysteroscopy.launch (data/scenes/hysteroscopy.yaml):
                    /tessera/scope/pose_cmd at 100 Hz: the 5 mm scope enters from the inner os (tip at
                    z = 12 mm) to the cavity centre (z = 36 mm), sweeps ±0.25 rad about the cervix
-                   (pivot z = 6 mm), advances to touch the fundus wall (tip z = 58 mm, inner fundus at
-                   56 mm) and withdraws; /tessera/fluid/valve_cmd and pump_cmd: outflow shut (fill to
-                   100 mmHg), both open at 4 s, pump 80 mmHg at 6 s, both shut at 7 s.
+                   (pivot z = 6 mm), advances until its 2.5 mm tip cap presses the fundus wall (tip
+                   z = 66 mm, inner fundus at 65 mm) and withdraws; /tessera/fluid/valve_cmd and
+                   pump_cmd: outflow shut (fill to 100 mmHg), both open at 3 s, pump 80 mmHg at 4 s,
+                   both shut at 5 s.
 The motion is smooth (cosine ramps) so that the penalty contact's damping sees bounded velocities.
 """
 import math
@@ -118,17 +119,17 @@ def scope_pose(t, insertion_m, yaw_rad):
 
 def scope_survey_motion(t):
     """Insertion [m] and yaw [rad] at time t: enter, sweep, touch the fundus, withdraw."""
-    insertion = 0.006 + 0.024 * ramp(t, 0.5, 2.5) + 0.022 * (ramp(t, 4.5, 6.0) - ramp(t, 6.5, 7.5))
-    yaw = 0.25 * math.sin(math.pi * (t - 2.5)) if 2.5 <= t <= 4.5 else 0.0
+    insertion = 0.006 + 0.024 * ramp(t, 0.3, 1.8) + 0.030 * (ramp(t, 3.4, 4.6) - ramp(t, 5.0, 5.8))
+    yaw = 0.25 * math.sin(2 * math.pi * (t - 1.8) / 1.5) if 1.8 <= t <= 3.3 else 0.0
     return insertion, yaw
 
 
 def write_hysteroscope_survey(out_dir, t0=1.0):
     from std_msgs.msg import Float64, Float64MultiArray
-    commands = [(0.0, "valve_cmd", [1.0, 0.0]), (0.0, "pump_cmd", 13332.0), (4.0, "valve_cmd", [1.0, 1.0]),
-                (6.0, "pump_cmd", 10666.0), (7.0, "valve_cmd", [0.0, 0.0])]
+    commands = [(0.0, "valve_cmd", [1.0, 0.0]), (0.0, "pump_cmd", 13332.0), (3.0, "valve_cmd", [1.0, 1.0]),
+                (4.0, "pump_cmd", 10666.0), (5.0, "valve_cmd", [0.0, 0.0])]
     with rosbag.Bag(os.path.join(out_dir, "hysteroscope_survey.bag"), "w") as bag:
-        for i in range(801):
+        for i in range(601):
             t = i / 100.0
             for tc, topic, value in commands:
                 if abs(tc - t) < 1e-9:

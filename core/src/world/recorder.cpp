@@ -69,8 +69,7 @@ void Recorder::write_summary(long commands_accepted, long commands_rejected) con
       << "realtime_factor: " << (wall_s > 0 ? sim_s / wall_s : 0.0) << "\n"
       << "recorded_steps: " << rows_ << "\n"
       << "peak_tool_force_N: " << peak_force_N_ << "\n"
-      << "tool_commands: {accepted: " << commands_accepted << ", rejected: " << commands_rejected << "}\n"
-      << "rate_groups:\n";
+      << "tool_commands: {accepted: " << commands_accepted << ", rejected: " << commands_rejected << "}\n";
   if (sim_.has_fluid()) {
     const FluidHandOverStats& h = sim_.fluid_hand_over();
     const char* threading = sim_.fluid_threading() == FluidThreading::kInline     ? "inline"
@@ -80,6 +79,7 @@ void Recorder::write_summary(long commands_accepted, long commands_rejected) con
         << h.steps_taken << ", skipped_ticks: " << h.skipped_ticks << ", fluid_time_s: " << sim_.fluid_outputs().time_s
         << ", peak_cavity_pressure_Pa: " << peak_cavity_pressure_Pa_ << "}\n";
   }
+  out << "rate_groups:\n";
   const sim::Scheduler& scheduler = sim_.scheduler();
   for (int id = 0; id < scheduler.num_groups(); ++id) {
     const sim::GroupStats g = scheduler.stats(id);

@@ -1,0 +1,26 @@
+<!-- Hysteroscopy: the uterine cavity with distension fluid, a hysteroscope whose motion and valve/pump
+     commands are played from a bag (enter, sweep, touch the fundus, withdraw).
+     roslaunch tessera hysteroscopy.launch output_dir:=/tmp/out
+     The bag player is required: when the bag ends, roslaunch shuts everything down. `speed` slows
+     the bag and the simulation together (simulated seconds per wall second), so the scene sees the
+     motion and the commands at their recorded pace on a machine that cannot step it in real time;
+     summary.yaml reports the achieved real-time factor. The fluid runs on its own thread and the
+     main loop never waits for it (fluid_threading real_time). -->
+<launch>
+  <arg name="scene" default="$(find tessera)/data/scenes/hysteroscopy.yaml"/>
+  <arg name="bag" default="$(find tessera)/data/bags/hysteroscope_survey.bag"/>
+  <arg name="output_dir" default=""/>
+  <arg name="speed" default="0.04"/>
+  <arg name="bag_delay_s" default="1.0"/>
+  <arg name="fluid_threading" default="real_time"/>
+
+  <node pkg="tessera" type="tessera_sim" name="tessera_sim" output="screen" required="true">
+    <param name="scene" value="$(arg scene)"/>
+    <param name="output_dir" value="$(arg output_dir)"/>
+    <param name="realtime_factor" value="$(arg speed)"/>
+    <param name="fluid_threading" value="$(arg fluid_threading)"/>
+  </node>
+
+  <node pkg="rosbag" type="play" name="scope_motion" required="true"
+        args="--quiet --rate=$(arg speed) --delay=$(arg bag_delay_s) $(arg bag)"/>
+</launch>
