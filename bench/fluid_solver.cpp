@@ -5,7 +5,9 @@
 // against the converged reference (same discretisation, PCG to 1e-10 for diffusion and pressure).
 // The case: an ellipsoidal cavity 40 mm long filling the grid, hysteroscope jet at 100 mmHg with
 // both valves open, saline, Δt = 30 ms (33 Hz fluid rate). Then the 1- vs 2-thread speed-up of the
-// default setting. Figures are printed, never asserted.
+// cheap and the default setting (wall and process CPU time: on a loaded machine the wall time of
+// 2 threads includes waiting for a core), against the goals (32×32×18 at ≥ 250 Hz and
+// 64×64×28 at ≥ 30 Hz with the cheap setting). Figures are printed, never asserted.
 //
 //   bench_fluid_solver [steps=20] [grids=all|small] [section=front|dye|threads]
 #include <chrono>
@@ -155,13 +157,20 @@ int main(int argc, char** argv) {
 
   }
   if (only.empty() || only == "threads") {
-  std::printf("\nslab-parallel speed-up (default setting), identical fields required\n");
-  for (const Eigen::Vector3i& cells : grids) {
-    const Run one = run(cells, settings[1], 1, steps), two = run(cells, settings[1], 2, steps);
-    std::printf("  grid %dx%dx%d: 1 thread %.2f ms, 2 threads %.2f ms, speed-up %.2fx, fields %s\n", cells.x(), cells.y(),
-                cells.z(), one.ms_per_step, two.ms_per_step, one.ms_per_step / two.ms_per_step,
-                rel_l2(one.state, two.state) == 0.0 ? "identical" : "DIFFER");
+  std::printf("\nslab-parallel speed-up, identical fields required; ms/step wall (cpu)\n");
+  for (int s : {0, 1}) {
+    std::printf("  %s\n", settings[static_cast<size_t>(s)].name);
+    for (const Eigen::Vector3i& cells : grids) {
+      const Run one = run(cells, settings[static_cast<size_t>(s)], 1, steps);
+      const Run two = run(cells, settings[static_cast<size_t>(s)], 2, steps);
+      std::printf("    grid %dx%dx%d: 1 thread %.2f (%.2f) ms = %.0f Hz, 2 threads %.2f (%.2f) ms = %.0f Hz, "
+                  "speed-up %.2fx, fields %s\n",
+                  cells.x(), cells.y(), cells.z(), one.ms_per_step, one.cpu_ms_per_step, 1000.0 / one.ms_per_step,
+                  two.ms_per_step, two.cpu_ms_per_step, 1000.0 / two.ms_per_step, one.ms_per_step / two.ms_per_step,
+                  rel_l2(one.state, two.state) == 0.0 ? "identical" : "DIFFER");
+    }
   }
+  std::printf("  goals (cheap setting, best of 1 and 2 threads, wall): 32x32x18 >= 250 Hz, 64x64x28 >= 30 Hz\n");
   }
   return 0;
 }
