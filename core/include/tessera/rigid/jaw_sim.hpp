@@ -37,7 +37,11 @@ const char* solver_name(Solver s);
 
 struct SimOptions {
   Solver solver = Solver::kDantzig;
-  double max_substep_s = 0.5e-3;       // Bullet: sub-step bound; RK4: the step is split the same way
+  // Bullet: sub-step bound; RK4: the step is split the same way. 0.5 ms is stable for the shipped tasks
+  // (same trajectories as 0.25 ms); a muscle group switched from rest to 100 % at once (openers, hyoid
+  // elevators or depressors) needs ≤ 0.3 ms with Bullet's explicit force elements (bench_jaw_solver §3),
+  // at half the speed; the implicit solver is stable to 20 ms.
+  double max_substep_s = 0.5e-3;
   int iterations = 50;                 // Bullet solver iterations (PGS sweeps; MLCP fallback)
   double erp = 0.2;                    // Bullet constraint stabilisation β (error reduction per step)
   bool projection = true;              // Bullet: project positions onto the constraints after each sub-step
