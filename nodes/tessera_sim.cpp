@@ -5,13 +5,25 @@
 //   ~start_paused   start paused, waiting for ~unpause or ~step (default false)
 //   ~realtime_factor  simulated seconds per wall second when running (default 1.0; 0 = as fast as possible)
 //   ~duration_s     stop (and exit 0) after this much simulated time, 0 = run until shut down
-//   ~output_dir     if set: wrench.csv (every main step) and summary.yaml (at exit) are written there
+//   ~output_dir     if set: wrench.csv (every wrench tick) and summary.yaml (at exit) are written there
+//   ~tool_command_timeout_s  tool-command watchdog (default 0.1 s of simulated time, > 0), see below
 //   ~fluid_threading  where fluid steps run: inline (default), lock_step (own thread, same results)
 //                   or real_time (own thread, the main loop never waits for it); see simulation.hpp
 // Topics: subscribes  tessera/<tool>/pose_cmd  (geometry_msgs/PoseStamped, frame = the scene's world frame)
-//         publishes   tessera/<tool>/wrench    (geometry_msgs/WrenchStamped, in the tool frame, each main step)
+//         publishes   tessera/<tool>/wrench    (geometry_msgs/WrenchStamped, in the tool frame, at every tick
+//                                               of the contact's rate group: 1 kHz in the default scene)
 //                     tessera/<tool>/pose      (geometry_msgs/PoseStamped, the tool pose the simulation uses)
+//                     tessera/<tool>/command_stale (std_msgs/Bool, latched, on every change)
 //                     /clock (rosgraph_msgs/Clock, simulated time), tf2 world_frame → <tool>
+// Running, the node advances one wrench tick at a time (paced by ~realtime_factor) and publishes after
+// each; between tissue steps the wrench comes from the contact re-evaluated at the tool's new pose
+// (Simulation::wrench_rate). Watchdog (world::CommandWatchdog, simulated time): a pose command later
+// than ~tool_command_timeout_s (its stamp behind the commander's clock as seen through the least-delayed
+// command) or stamped before the last accepted one is dropped with a warning; when no command has been
+// accepted for ~tool_command_timeout_s the tool holds its last pose, command_stale turns true and a
+// warning is logged (again when commands resume). With ~realtime_factor 0 (as fast as possible)
+// simulated time has no relation to the commander's clock and the watchdog is off. Surface nodes the
+// tool passed over without contact (tunnelling) are logged as a warning (throttled).
 // With a fluid component, at each fluid hand-over, stamped with the fluid time of the state:
 //   publishes   tessera/fluid/cavity_pressure (sensor_msgs/FluidPressure, Pa gauge, not absolute)
 //               tessera/fluid/valves          (std_msgs/Float64MultiArray [inflow_open, outflow_open, pump_Pa],
@@ -40,12 +52,14 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
+#include <std_msgs/Bool.h>
 #include <std_msgs/Float64.h>
 #include <std_msgs/Float64MultiArray.h>
 #include <std_srvs/Empty.h>
 #include <tessera/Step.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -57,6 +71,7 @@
 
 #include "tessera/common/error.hpp"
 #include "tessera/render/renderer.hpp"
+#include "tessera/world/command_watchdog.hpp"
 #include "tessera/world/recorder.hpp"
 #include "tessera/world/simulation.hpp"
 #include "tessera/world/tool_command.hpp"
@@ -74,7 +89,7 @@ ros::Time to_ros(tessera::sim::TimeNs t_ns) {
 class SimNode {
  public:
   SimNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, std::unique_ptr<Simulation> sim)
-      : sim_(std::move(sim)) {
+      : sim_(std::move(sim)), watchdog_(pnh.param("tool_command_timeout_s", 0.1)) {
     paused_ = pnh.param("start_paused", false);
     realtime_factor_ = pnh.param("realtime_factor", 1.0);
     duration_s_ = pnh.param("duration_s", 0.0);
@@ -87,6 +102,7 @@ class SimNode {
       wrench_pub_ = nh.advertise<geometry_msgs::WrenchStamped>("tessera/" + tool + "/wrench", 100);
       pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("tessera/" + tool + "/pose", 100);
       pose_sub_ = nh.subscribe("tessera/" + tool + "/pose_cmd", 100, &SimNode::on_pose, this);
+      stale_pub_ = nh.advertise<std_msgs::Bool>("tessera/" + tool + "/command_stale", 1, true);
     }
     if (sim_->has_fluid()) {
       const std::string threading = pnh.param("fluid_threading", std::string("inline"));
@@ -117,9 +133,9 @@ class SimNode {
     publish();
   }
 
-  // Paces main steps against the wall clock until shutdown or ~duration_s.
+  // Paces wrench ticks against the wall clock until shutdown or ~duration_s.
   void run() {
-    const double dt_s = sim_->main_dt_s();
+    const tessera::sim::Rate tick = sim_->wrench_rate();
     auto next = std::chrono::steady_clock::now();
     while (ros::ok()) {
       if (paused_) {
@@ -127,13 +143,16 @@ class SimNode {
         next = std::chrono::steady_clock::now();
         continue;
       }
+      tessera::sim::TimeNs dt_ns;
       {
         std::lock_guard<std::mutex> lock(mutex_);
-        advance(1);
+        const tessera::sim::TimeNs t0 = sim_->now_ns(), t1 = tick.next_tick_after(t0);
+        advance_to(t1);
+        dt_ns = t1 - t0;
       }
       if (duration_s_ > 0 && tessera::sim::ns_to_seconds(sim_->now_ns()) >= duration_s_ - 1e-12) break;
       if (realtime_factor_ > 0) {
-        next += std::chrono::nanoseconds(static_cast<std::int64_t>(dt_s / realtime_factor_ * 1e9));
+        next += std::chrono::nanoseconds(static_cast<std::int64_t>(static_cast<double>(dt_ns) / realtime_factor_));
         std::this_thread::sleep_until(next);
       }
     }
@@ -141,18 +160,26 @@ class SimNode {
   }
 
  private:
-  // Steps, records and publishes; a failing step is logged and pauses the simulation.
-  void advance(int n) {
+  // Advances to t_end_ns one wrench tick at a time, recording and publishing after each; a failing
+  // step is logged and pauses the simulation.
+  void advance_to(tessera::sim::TimeNs t_end_ns) {
+    const tessera::sim::Rate tick = sim_->wrench_rate();
     try {
-      for (int i = 0; i < n; ++i) {
-        sim_->step(1);
+      while (sim_->now_ns() < t_end_ns) {
+        sim_->advance_to_ns(std::min(tick.next_tick_after(sim_->now_ns()), t_end_ns));
         if (recorder_) recorder_->record(*sim_);
+        publish();
       }
     } catch (const tessera::Error& e) {
       ROS_ERROR("tessera_sim: step failed, pausing: %s", e.what());
       paused_ = true;
+      publish();
     }
-    publish();
+  }
+  // n main steps.
+  void advance(int n) {
+    const tessera::sim::Rate main = tessera::sim::Rate::from_Hz(sim_->scene().rate_Hz("main"));
+    advance_to(main.tick_ns(main.ticks_before(sim_->now_ns()) + n));
   }
 
   void publish() {
@@ -164,6 +191,22 @@ class SimNode {
     if (sim_->has_fluid() && sim_->fluid_outputs().time_s != last_fluid_time_s_) publish_fluid();
     if (!sim_->has_tool()) return;
     const auto w = sim_->tool_wrench();
+    if (w.tunnelled_nodes > tunnelled_reported_) {
+      tunnelled_reported_ = w.tunnelled_nodes;
+      ROS_WARN_THROTTLE(1.0, "tessera_sim: the tool passed over %ld surface nodes without contact so far (tunnelling: "
+                        "it moves more than half its radius per contact update)", w.tunnelled_nodes);
+    }
+    const bool stale = realtime_factor_ > 0 && watchdog_.stale(sim_->now_ns());
+    if (stale != command_stale_ || !stale_published_) {
+      if (stale_published_)
+        ROS_WARN("tessera_sim: %s", stale ? "no tool command within ~tool_command_timeout_s: the tool holds its last pose"
+                                          : "tool commands resumed");
+      command_stale_ = stale;
+      stale_published_ = true;
+      std_msgs::Bool flag;
+      flag.data = stale;
+      stale_pub_.publish(flag);
+    }
     geometry_msgs::WrenchStamped msg;
     msg.header.stamp = stamp;
     msg.header.frame_id = sim_->tool().name;
@@ -280,6 +323,12 @@ class SimNode {
       const Eigen::Isometry3d T = tessera::world::validate_pose_command(
           {p.x, p.y, p.z}, Eigen::Quaterniond(o.w, o.x, o.y, o.z), msg->header.frame_id, sim_->scene().world_frame);
       std::lock_guard<std::mutex> lock(mutex_);
+      const auto verdict = watchdog_.receive(static_cast<std::int64_t>(msg->header.stamp.toNSec()), sim_->now_ns());
+      if (realtime_factor_ > 0 && verdict != tessera::world::CommandWatchdog::Verdict::kAccepted)
+        throw tessera::Error(verdict == tessera::world::CommandWatchdog::Verdict::kLate
+                                 ? "stale: late by " + std::to_string(watchdog_.last_lateness_s()) + " s (timeout ~tool_command_timeout_s)"
+                                 : std::string("stale: stamped before the last accepted command"),
+                             {"", 0, "header.stamp", -1});
       sim_->command_tool_pose(T);
       ++accepted_;
     } catch (const tessera::Error& e) {
@@ -327,6 +376,7 @@ class SimNode {
   bool on_reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
     std::lock_guard<std::mutex> lock(mutex_);
     sim_->reset();
+    watchdog_.reset();
     publish();
     return true;
   }
@@ -341,6 +391,9 @@ class SimNode {
 
   std::unique_ptr<Simulation> sim_;
   std::unique_ptr<tessera::world::Recorder> recorder_;
+  tessera::world::CommandWatchdog watchdog_;
+  bool command_stale_ = false, stale_published_ = false;
+  long tunnelled_reported_ = 0;
   ros::Publisher image_pub_, info_pub_;  // the renderer component's frames
   std::string png_dir_;                  // where they are written, empty = not written
   std::int64_t last_view_frame_ = 0;
@@ -350,7 +403,7 @@ class SimNode {
   double duration_s_ = 0.0;
   long accepted_ = 0, rejected_ = 0;
   std::map<std::string, ros::WallTime> last_warning_;
-  ros::Publisher clock_pub_, wrench_pub_, pose_pub_, pressure_pub_, valves_pub_, particles_pub_, slice_pub_;
+  ros::Publisher clock_pub_, wrench_pub_, pose_pub_, stale_pub_, pressure_pub_, valves_pub_, particles_pub_, slice_pub_;
   ros::Subscriber pose_sub_, valve_sub_, pump_sub_;
   double last_fluid_time_s_ = -1.0;
   std::vector<ros::ServiceServer> services_;
@@ -374,10 +427,16 @@ int main(int argc, char** argv) {
     ROS_FATAL("tessera_sim: %s", e.what());
     return 1;
   }
-  SimNode node(nh, pnh, std::move(sim));
+  std::unique_ptr<SimNode> node;
+  try {
+    node = std::make_unique<SimNode>(nh, pnh, std::move(sim));
+  } catch (const tessera::Error& e) {  // a bad parameter (e.g. ~tool_command_timeout_s <= 0)
+    ROS_FATAL("tessera_sim: %s", e.what());
+    return 1;
+  }
   ros::AsyncSpinner spinner(2);
   spinner.start();
-  node.run();
+  node->run();
   spinner.stop();
   return 0;
 }

@@ -7,6 +7,7 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <rosgraph_msgs/Log.h>
+#include <std_msgs/Bool.h>
 #include <tessera/Step.h>
 
 #include <cmath>
@@ -24,6 +25,7 @@ struct Inbox {
   geometry_msgs::WrenchStamped wrench;
   geometry_msgs::PoseStamped pose;
   std::vector<std::string> warnings;
+  std::vector<std::int64_t> wrench_stamps_ns;
 };
 
 Inbox inbox;
@@ -31,6 +33,7 @@ Inbox inbox;
 void on_wrench(const geometry_msgs::WrenchStamped::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
   inbox.wrench = *m;
+  inbox.wrench_stamps_ns.push_back(static_cast<std::int64_t>(m->header.stamp.toNSec()));
 }
 void on_pose(const geometry_msgs::PoseStamped::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
@@ -155,6 +158,76 @@ TEST(TesseraSim, PublishedWrenchMatchesCoreAndBadPosesAreRejected) {
   EXPECT_NEAR(tq.x, expected.torque_Nm.x(), 1e-12);
   EXPECT_NEAR(tq.y, expected.torque_Nm.y(), 1e-12);
   EXPECT_NEAR(tq.z, expected.torque_Nm.z(), 1e-12);
+}
+
+
+// The watchdog (~tool_command_timeout_s, 0.1 s by default): with no command for longer than that the
+// tool is flagged stale; a fresh command clears the flag; a command that arrives 0.2 s late by the
+// commander's own clock is dropped with a warning and the tool keeps its last pose.
+bool stale_flag = false, stale_seen = false;
+void on_stale(const std_msgs::Bool::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  stale_flag = m->data;
+  stale_seen = true;
+}
+bool wait_for_stale(bool value) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  while (ros::WallTime::now() < deadline) {
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      if (stale_seen && stale_flag == value) return true;
+    }
+    ros::WallDuration(0.01).sleep();
+  }
+  return false;
+}
+
+TEST(TesseraSim, WatchdogFlagsSilenceAndDropsLateCommands) {
+  ros::NodeHandle nh;
+  ros::Subscriber ss = nh.subscribe("tessera/probe/command_stale", 10, on_stale);
+  ros::Subscriber ps = nh.subscribe("tessera/probe/pose", 100, on_pose);
+  ros::Subscriber ws = nh.subscribe("tessera/probe/wrench", 100, on_wrench);
+  ros::Subscriber ls = nh.subscribe("/rosout", 100, on_log);
+  ros::Publisher cmd = nh.advertise<geometry_msgs::PoseStamped>("tessera/probe/pose_cmd", 10);
+  ros::ServiceClient step_client = nh.serviceClient<tessera::Step>("tessera_sim/step");
+  ASSERT_TRUE(step_client.waitForExistence(ros::Duration(30.0)));
+  while (cmd.getNumSubscribers() == 0 || ps.getNumPublishers() == 0 || ws.getNumPublishers() == 0)
+    ros::WallDuration(0.01).sleep();
+  const std::int64_t t_ns = step(step_client, 1);
+  EXPECT_TRUE(wait_for_stale(true)) << "more than 0.1 s of simulated time without a command";
+  geometry_msgs::PoseStamped fresh;
+  fresh.header.frame_id = "world";
+  fresh.header.stamp.fromNSec(static_cast<std::uint64_t>(t_ns) + 10'000'000'000ull);  // the commander's clock
+  fresh.pose.position.x = 0.02;
+  fresh.pose.position.y = 0.02;
+  fresh.pose.position.z = 0.024;
+  fresh.pose.orientation.w = 1.0;
+  cmd.publish(fresh);
+  bool moved = false;
+  for (int i = 0; i < 500 && !moved; ++i) {
+    step(step_client, 1);
+    std::lock_guard<std::mutex> l(inbox.mutex);
+    moved = std::fabs(inbox.pose.pose.position.z - 0.024) < 1e-12;
+  }
+  ASSERT_TRUE(moved) << "the fresh command never reached tessera_sim";
+  EXPECT_TRUE(wait_for_stale(false));
+  step(step_client, 100);  // 0.2 s later the commander sends one 1 ms after the last: 0.199 s late
+  EXPECT_TRUE(wait_for_stale(true));
+  geometry_msgs::PoseStamped late = fresh;
+  late.header.stamp.fromNSec(fresh.header.stamp.toNSec() + 1'000'000ull);
+  late.pose.position.z = 0.025;
+  cmd.publish(late);
+  EXPECT_TRUE(wait_for_warning("stale: late by"));
+  {
+    std::lock_guard<std::mutex> l(inbox.mutex);
+    inbox.wrench_stamps_ns.clear();
+  }
+  const std::int64_t t_end = step(step_client, 5);
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  EXPECT_NEAR(inbox.pose.pose.position.z, 0.024, 1e-12);
+  // The wrench is published at every haptic tick: 5 main steps of 2 ms give 10 wrenches 1 ms apart.
+  ASSERT_EQ(inbox.wrench_stamps_ns.size(), 10u);
+  for (std::size_t i = 0; i < 10; ++i) EXPECT_EQ(inbox.wrench_stamps_ns[i], t_end - static_cast<std::int64_t>(9 - i) * 1'000'000);
 }
 
 }  // namespace

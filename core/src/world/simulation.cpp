@@ -68,6 +68,13 @@ Simulation::~Simulation() { fluid_thread_.reset(); }
 
 void Simulation::step(int n_main_steps) { scheduler_->step(n_main_steps); }
 
+void Simulation::advance_to_ns(sim::TimeNs t_ns) { scheduler_->advance_to(t_ns); }
+
+sim::Rate Simulation::wrench_rate() const {
+  const std::string group = contact_ ? scene_.find("contact")->rate_group : std::string("main");
+  return sim::Rate::from_Hz(scene_.rate_Hz(group));
+}
+
 sim::TimeNs Simulation::now_ns() const { return scheduler_->now_ns(); }
 
 double Simulation::main_dt_s() const { return 1.0 / scene_.rate_Hz("main"); }

@@ -117,6 +117,13 @@ class Simulation {
 
   // Lock-step: advance exactly n main-group periods.
   void step(int n_main_steps);
+  // Lock-step up to simulated time t_ns: every tick of every group before it runs (Error if
+  // t_ns < now_ns()). With wrench_rate() a caller can publish the tool wrench at every contact tick.
+  void advance_to_ns(sim::TimeNs t_ns);
+  // The rate at which the tool wrench is recomputed: the contact's rate group (the main rate without
+  // a contact). Between two tissue steps the contact is re-evaluated against the tissue of the last
+  // step and the tool's new pose: the local linearised contact model k n nᵀ per node.
+  sim::Rate wrench_rate() const;
   sim::TimeNs now_ns() const;
   double main_dt_s() const;
   // Back to the initial state: time 0, tissue at rest, tool at its initial pose.
