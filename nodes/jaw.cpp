@@ -11,6 +11,9 @@
 //   ~wait_for_excitation  hold the simulation at t = 0 until the first valid excitation message (default
 //                      true), so that a played bag's t = 0 is the simulation's t = 0
 //   ~world_frame       tf frame of the (head-upright) world, default "world"
+//   ~max_substep_s     sub-step bound (default: the task's, at most 0.25 ms, so that any excitation a
+//                      message can carry, e.g. every muscle at 100 % at once, stays stable with Bullet's
+//                      explicit force elements; see SimOptions::max_substep_s)
 //
 // Subscribes /jaw/muscle_excitation (std_msgs/Float64MultiArray), named layout:
 //   layout.dim[0].label  comma-separated names, each a muscle ("r_AT", "l_ILP", "TA"), a bilateral pair
@@ -39,6 +42,7 @@
 #include <std_msgs/Float64MultiArray.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -211,7 +215,8 @@ int main(int argc, char** argv) {
   }
   try {
     const JawModel model = tessera::rigid::load_default_jaw_model();
-    const JawTask task = tessera::rigid::load_jaw_task(task_file);
+    JawTask task = tessera::rigid::load_jaw_task(task_file);
+    task.options.max_substep_s = pnh.param("max_substep_s", std::min(task.options.max_substep_s, 0.25e-3));
     JawNode node(nh, pnh, model, task);
     ROS_INFO("jaw: task %s (%s, dt %.3g ms)", task.name.c_str(), tessera::rigid::solver_name(task.options.solver),
              task.dt_s * 1e3);

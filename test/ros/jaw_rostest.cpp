@@ -1,12 +1,13 @@
 // rostest: the jaw node's rest result, driven by the rest task's excitation bag, equals the in-process
 // run of the same task, and malformed excitation messages are dropped whole (logged) without stopping
-// the node or changing its excitations.
+// the node or changing its excitations, and an extreme valid drive (every group at 100 %) keeps it running.
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
 #include <std_msgs/Float64MultiArray.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -48,7 +49,7 @@ std_msgs::Float64MultiArray excitation(const std::string& label, std::uint32_t s
   return m;
 }
 
-TEST(JawNode, RestMatchesTheCoreRunAndMalformedExcitationsAreDropped) {
+TEST(JawNode, RestMatchesTheCoreRunAndSurvivesMalformedAndExtremeExcitations) {
   ros::NodeHandle nh, pnh("~");
   std::string task_file;
   ASSERT_TRUE(pnh.getParam("task", task_file));
@@ -98,8 +99,11 @@ TEST(JawNode, RestMatchesTheCoreRunAndMalformedExcitationsAreDropped) {
   ASSERT_TRUE(got) << "no incisor point stamped t = 1 s";
 
   const tessera::rigid::JawModel model = tessera::rigid::load_default_jaw_model();
-  const std::vector<tessera::rigid::TaskSample> ref =
-      tessera::rigid::run_jaw_task(model, tessera::rigid::load_jaw_task(task_file));
+  tessera::rigid::JawTask task = tessera::rigid::load_jaw_task(task_file);
+  double max_substep_s = 0.0;
+  ASSERT_TRUE(pnh.getParam("max_substep_s", max_substep_s));  // the node's, from jaw.test
+  task.options.max_substep_s = max_substep_s;
+  const std::vector<tessera::rigid::TaskSample> ref = tessera::rigid::run_jaw_task(model, task);
   ASSERT_NEAR(ref.back().time_s, 1.0, 1e-9);
   const Eigen::Vector3d expected = ref.back().incisor_skull_m;
   const Eigen::Vector3d got_m(at_1s.pose.position.x, at_1s.pose.position.y, at_1s.pose.position.z);
@@ -108,11 +112,30 @@ TEST(JawNode, RestMatchesTheCoreRunAndMalformedExcitationsAreDropped) {
   // And it is the rest posture (3-5 mm gap), not the closing a wrongly accepted 'closers 0.5' would give.
   EXPECT_GT((got_m - model.upper_incisor_skull_m).norm(), 3e-3);
 
-  std::lock_guard<std::mutex> l(inbox.mutex);
-  ASSERT_EQ(inbox.forces.layout.dim.size(), 1u);
-  EXPECT_EQ(inbox.forces.layout.dim[0].size, 45u);
-  EXPECT_EQ(inbox.forces.data.size(), 45u);
-  EXPECT_EQ(inbox.forces.layout.dim[0].label.rfind("r_AT,l_AT,", 0), 0u);
+  {
+    std::lock_guard<std::mutex> l(inbox.mutex);
+    ASSERT_EQ(inbox.forces.layout.dim.size(), 1u);
+    EXPECT_EQ(inbox.forces.layout.dim[0].size, 45u);
+    EXPECT_EQ(inbox.forces.data.size(), 45u);
+    EXPECT_EQ(inbox.forces.layout.dim[0].label.rfind("r_AT,l_AT,", 0), 0u);
+    inbox.incisor.clear();
+  }
+
+  // An extreme but valid drive (every group at 100 %): the node keeps stepping and publishing finite poses.
+  pub.publish(excitation("closers,openers,hyoid_elevators,hyoid_depressors", 4, {1.0, 1.0, 1.0, 1.0}));
+  const ros::WallTime extreme_deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  double last_stamp_s = 0.0;
+  while (last_stamp_s < 1.5 && ros::WallTime::now() < extreme_deadline) {
+    {
+      std::lock_guard<std::mutex> l(inbox.mutex);
+      for (const auto& p : inbox.incisor) {
+        EXPECT_TRUE(std::isfinite(p.pose.position.x) && std::isfinite(p.pose.position.y) && std::isfinite(p.pose.position.z));
+        last_stamp_s = std::max(last_stamp_s, p.header.stamp.toSec());
+      }
+    }
+    ros::WallDuration(0.01).sleep();
+  }
+  EXPECT_GE(last_stamp_s, 1.5) << "the node stopped publishing under full drive";
 }
 
 }  // namespace
