@@ -104,8 +104,8 @@ TEST(LinearSolver, EveryKindMatchesDenseCholesky) {
 }
 
 // cg_lagged keeps the factor of an earlier matrix while it preconditions well (a slightly changed
-// matrix: a few iterations, no refactorisation) and refactorises after a solve that needed more
-// than refresh_iterations; every solve is still exact to the CG tolerance.
+// matrix: a few iterations, no refactorisation) and refactorises within the solve when
+// refresh_iterations iterations with the old factor fall short; every solve is exact to the tolerance.
 TEST(LinearSolver, LaggedFactorIsKeptWhileItPaysAndRefreshedWhenItStops) {
   const Eigen::MatrixXi el = chain_elements();
   const ts::BlockPattern p(12, el);
@@ -141,9 +141,13 @@ TEST(LinearSolver, LaggedFactorIsKeptWhileItPaysAndRefreshedWhenItStops) {
     A2.coeffRef(i, i) *= 100.0;
     D2(i, i) *= 100.0;
   }
-  EXPECT_GT(solve_with(A2, D2), 4);
-  EXPECT_EQ(s.factorizations(), 1);
-  EXPECT_LE(solve_with(A2, D2), 1);  // refactorised at this factorize()
+  const int iterations = solve_with(A2, D2);
+  // The 4 with the old factor fell short and the new (exact) factor finished at once (Eigen counts
+  // a first-iteration convergence as 0): refactorised within this solve.
+  EXPECT_GE(iterations, 4);
+  EXPECT_LE(iterations, 4 + 1);
+  EXPECT_EQ(s.factorizations(), 2);
+  EXPECT_LE(solve_with(A2, D2), 1);  // the new factor is kept
   EXPECT_EQ(s.factorizations(), 2);
 }
 

@@ -202,12 +202,28 @@ SolveReport LinearSolver::solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
       r.iterations = static_cast<int>(m.cg_ichol.iterations());
       r.residual = m.cg_ichol.error();
       break;
-    case SolverKind::kCgLagged:
+    case SolverKind::kCgLagged: {
+      // At most refresh_iterations with the old factor; if they do not reach the tolerance, refactorise
+      // with the current A and finish from there (then only a few iterations are left).
+      const Eigen::VectorXd x_start = x;
+      m.cg_lagged.setMaxIterations(options_.refresh_iterations);
       x = m.cg_lagged.solveWithGuess(b, x);
       r.iterations = static_cast<int>(m.cg_lagged.iterations());
+      if (m.cg_lagged.info() != Eigen::Success) {
+        m.cg_lagged.preconditioner().request_refresh();
+        m.cg_lagged.factorize(*m.A);
+        if (m.cg_lagged.preconditioner().info() != Eigen::Success) {
+          m.cg_lagged.preconditioner().request_refresh();
+          throw Error("system matrix is not positive definite: CHOLMOD Cholesky of the preconditioner failed", {"", 0, "solver", -1});
+        }
+        m.cg_lagged.setMaxIterations(options_.max_iterations);
+        if (!x.allFinite()) x = x_start;
+        x = m.cg_lagged.solveWithGuess(b, x);
+        r.iterations += static_cast<int>(m.cg_lagged.iterations());
+      }
       r.residual = m.cg_lagged.error();
-      if (r.iterations > options_.refresh_iterations) m.cg_lagged.preconditioner().request_refresh();
       break;
+    }
   }
   if (!x.allFinite() || !std::isfinite(r.residual))
     throw Error("linear solve produced a non-finite result (" + solver_name(options_.kind) + ")", {"", 0, "solver", -1});

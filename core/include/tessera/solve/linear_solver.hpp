@@ -10,8 +10,8 @@
 //   cg_ichol      CG with incomplete Cholesky (Eigen::IncompleteCholesky, AMD ordering);
 //   cg_lagged     CG preconditioned by an exact CHOLMOD factor of an earlier A. Successive implicit
 //                 matrices of a stiffness-warped body differ only by the element rotations, so an old
-//                 factor stays a near-perfect preconditioner; it is refreshed (refactorised at the
-//                 next factorize()) when a solve needs more than refresh_iterations iterations.
+//                 factor stays a near-perfect preconditioner; when refresh_iterations iterations with
+//                 it do not reach the tolerance, the solve refactorises the current A and finishes.
 // CG uses both triangles of A (Lower|Upper) and warm-starts from the x passed in; it stops at
 // ||r|| / ||b|| <= tolerance or after max_iterations.
 #pragma once
@@ -36,7 +36,7 @@ struct SolverOptions {
   SolverKind kind = SolverKind::kLdlt;
   double tolerance = 1e-6;   // relative residual, iterative kinds
   int max_iterations = 1000; // iterative kinds
-  int refresh_iterations = 8; // cg_lagged: refactorise after a solve that needed more iterations
+  int refresh_iterations = 8; // cg_lagged: iterations allowed with an old factor before refactorising
 };
 
 struct SolveReport {
