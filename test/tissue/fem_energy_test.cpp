@@ -7,6 +7,7 @@
 
 #include "fixtures.hpp"
 #include "tessera/common/error.hpp"
+#include "tessera/tissue/tongue.hpp"
 
 namespace tessera::tissue {
 namespace {
@@ -161,6 +162,37 @@ TEST(FemStability, SymplecticEulerBeyondItsLimitStopsWithAnError) {
     }
   }
   EXPECT_TRUE(stopped);
+}
+
+// Fibre loads far beyond what the elements can carry: the tongue's hyoglossus at 2 N with each fibre
+// carrying about the activation (mean-mass weighting, the spec's sensitivity option) turns half the
+// elements inside out, and five Newton iterations per 10 ms step on the warped tangent (which omits
+// dR/dx) ran away to 1e18 m before the iteration backtracked on its residual. The run must stay
+// within the tongue's own size (or stop with an Error).
+TEST(FemStability, CollapsingTongueStaysBoundedOrStopsWithAnError) {
+  const Tongue tongue = make_tongue(1);
+  FemSpec s = tongue.spec;
+  s.material = tongue_material(MaterialLaw::kCorotational);
+  s.fibre_weighting = FibreWeighting::kMeanMass;
+  FemOptions o;
+  o.newton_iterations = 5;
+  o.newton_tolerance = 1e-8;
+  o.solver.kind = solve::SolverKind::kCgLagged;
+  FemBody body = make_body(tongue.mesh, s, o);
+  body.set_activation(body.model().muscle_index("hyoglossus"), 2.0);
+  bool stopped = false;
+  double moved = 0.0;
+  for (int k = 0; k < 30 && !stopped; ++k) {  // it had run away by step 28
+    try {
+      body.step(0.01);
+    } catch (const Error& e) {
+      stopped = true;
+      std::printf("stopped: %s\n", e.what());
+    }
+    moved = (body.positions_m() - tongue.mesh.positions_m).colwise().norm().maxCoeff();
+    ASSERT_LT(moved, 0.07) << "step " << k;  // the tongue is 7 cm long
+  }
+  std::printf("collapsing tongue: %s, max displacement %.1f mm\n", stopped ? "stopped" : "30 steps", 1e3 * moved);
 }
 
 }  // namespace

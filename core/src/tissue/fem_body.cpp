@@ -366,7 +366,7 @@ StepReport FemBody::step(double dt_s) {
     if (m.fixed_dof[d]) yc(d) = (state_.fixed_target_m(d) - x0(d)) / h;
   w.rhs.resize(nf);
   w.guess.resize(nf);
-  double g0 = 0.0;
+  double g0 = 0.0, g_accepted = 0.0;
   double step_scale = 1.0;
   Eigen::Matrix3Xd dy_full = Eigen::Matrix3Xd::Zero(3, n);
   for (int k = 0; k < options_.newton_iterations; ++k) {
@@ -382,7 +382,6 @@ StepReport FemBody::step(double dt_s) {
       --k;
       continue;
     }
-    step_scale = 1.0;
     report.inverted_elements = ev.inverted_elements;
     std::swap(w.K, ev.stiffness);
     std::swap(w.Kf, ev.fibre_stiffness);
@@ -402,6 +401,22 @@ StepReport FemBody::step(double dt_s) {
     double gnorm = 0.0;
     for (int jf = 0; jf < nf; ++jf) gnorm += g(red.free_dofs[jf]) * g(red.free_dofs[jf]);
     gnorm = std::sqrt(gnorm);
+    if (k > 0 && gnorm > g_accepted) {
+      // Backtracking on the residual norm: the warped tangent omits dR/dx, so a full Newton update
+      // need not reduce the residual (on the tongue under large fibre loads, accepting such updates
+      // ran away to 1e18 m). Halve the update; if even a thousandth of it does not help, keep the
+      // last accepted iterate and end the iteration there.
+      if (step_scale < 1e-3) {
+        y -= step_scale * dy_full;
+        break;
+      }
+      step_scale *= 0.5;
+      y -= step_scale * dy_full;
+      --k;
+      continue;
+    }
+    step_scale = 1.0;
+    g_accepted = gnorm;
     if (k == 0) g0 = gnorm;
     report.residual = g0 > 0.0 ? gnorm / g0 : 0.0;
     if (k > 0 && gnorm <= options_.newton_tolerance * g0) break;
