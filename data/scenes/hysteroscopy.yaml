@@ -23,7 +23,7 @@ components:
     gravity_m_s2: [0, 0, 0]
     fixed_below_z_m: 0.004              # the cervix is held
     integrator: implicit_euler
-    solver: ldlt
+    solver: cg_lagged                   # lagged CHOLMOD factor as CG preconditioner (solve/linear_solver.hpp)
   tool:
     type: capsule_tool
     rate: haptic
