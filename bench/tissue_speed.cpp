@@ -1,6 +1,6 @@
 // Per-step cost of the stiffness-warped (corotational) implicit Euler step on one core, per solver
 // and mesh size: the demo block (~1.5k tets, goal 500–1000 Hz), the tongue-sized body (3.6k tets,
-// goal <= 10 ms), 5k, 12k (quick) and 24k, 98k tets (full: cells 20 and 32). Usage: bench_tissue_speed [--quick] [--csv out.csv] [--cells N] [--solver NAME] [--tolerance TOL] [--five]
+// goal <= 10 ms), 5k, 12k (quick) and 24k, 53k, 98k tets (full: cells 20, 26 and 32). Usage: bench_tissue_speed [--quick] [--csv out.csv] [--cells N] [--solver NAME] [--tolerance TOL] [--five]
 // (--five: 5 tets per hexahedron instead of 6)
 #include <omp.h>
 
@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   // Meshes: block 0.04 × 0.04 × 0.02 m with n × n × n/2 cells, 6 tets per cell.
   // "tongue": the 3600-tet procedural tongue (tongue.hpp), task A, h = 10 ms (paper: 100 ms per step).
   std::vector<std::string> sizes = {"8", "tongue", "12", "16"};
-  if (!quick) sizes = {"8", "tongue", "12", "16", "20", "32"};
+  if (!quick) sizes = {"8", "tongue", "12", "16", "20", "26", "32"};
   std::vector<std::string> solvers = solve::solver_names();
   if (!cells_only.empty()) sizes = {cells_only};
   if (!solver_only.empty()) solvers = {solver_only};

@@ -1,0 +1,108 @@
+// The tongue paper's Table 1 (spec tongue-fem-stiffness-warping §5.1, §6) on the procedural 3600-tet
+// tongue (tissue/tongue.hpp): for each task A–E, WRP (stiffness-warped) and LSD (linear) at the
+// paper's h = 10 ms, once-linearised implicit Euler with the fibre Jacobian, against the Yeoh
+// hyperelastic reference (backward Euler, Newton to 1e-8 per step, h = --ref-dt), errors at the 10
+// mid-sagittal nodes at t = 1.2 s (paper eq. 4). Knob: the fibre weighting (normalised: the fibre
+// tensions of a muscle sum to its activation; mean_mass: each fibre carries about the activation,
+// the spec's sensitivity option). The paper: WRP mean <= 1 mm, WRP 2-3x better than LSD.
+// Knob: the reference law (yeoh: the paper's C₁ = 1152, C₂ = 540 Pa; neo_hookean: the same small-strain
+// E and ν without Yeoh's C₂ stiffening), which separates warping's error from the law's nonlinearity.
+// Usage: bench_tissue_tongue [--tasks ABCDE] [--weighting normalised|mean_mass] [--reference yeoh|neo_hookean]
+//                            [--ref-dt 0.005] [--wrp-newton 1] [--csv out.csv]
+#include <omp.h>
+
+#include <cstring>
+
+#include "harness/sweep.hpp"
+#include "tessera/common/error.hpp"
+#include "tessera/tissue/fem_body.hpp"
+#include "tessera/tissue/tongue.hpp"
+
+using namespace tessera;
+using namespace tessera::tissue;
+
+int main(int argc, char** argv) {
+  std::string tasks = "ABCDE", csv = "tissue_tongue.csv";
+  std::vector<std::string> weightings = {"normalised", "mean_mass"}, references = {"yeoh"};
+  double ref_dt = 0.005;
+  int wrp_newton = 1;
+  double activation_scale = 1.0;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--tasks") && i + 1 < argc) tasks = argv[++i];
+    if (!std::strcmp(argv[i], "--weighting") && i + 1 < argc) weightings = {argv[++i]};
+    if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) references = {argv[++i]};
+    if (!std::strcmp(argv[i], "--ref-dt") && i + 1 < argc) ref_dt = std::atof(argv[++i]);
+    if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    if (!std::strcmp(argv[i], "--wrp-newton") && i + 1 < argc) wrp_newton = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--activation-scale") && i + 1 < argc) activation_scale = std::atof(argv[++i]);
+  }
+  omp_set_num_threads(1);
+  const Tongue tongue = make_tongue(1);
+  std::vector<std::string> task_names;
+  for (char t : tasks) task_names.emplace_back(1, t);
+  bench::Sweep sweep("tongue_table1", {{"reference", references}, {"weighting", weightings}, {"task", task_names}}, "m");
+  sweep.run([&](const bench::Config& c) {
+    const TongueTask* task = nullptr;
+    for (const auto& t : tongue.tasks)
+      if (t.name == c.at("task")) task = &t;
+    bench::PointResult r;
+    if (!task) {
+      r.skip = true;
+      return r;
+    }
+    // Runs one model for 1.2 s and returns its end positions and CPU ms per step.
+    int last_inverted = 0;
+    auto run = [&](MaterialLaw law, double dt, int newton, solve::SolverKind solver, double& ms) {
+      FemSpec s = tongue.spec;
+      s.material = tongue_material(law);
+      s.fibre_weighting = c.at("weighting") == "mean_mass" ? FibreWeighting::kMeanMass : FibreWeighting::kNormalised;
+      FemOptions o;
+      o.newton_iterations = newton;
+      o.newton_tolerance = 1e-8;
+      o.solver.kind = solver;
+      FemBody body(FemModel::build(tongue.mesh, s), o);
+      body.set_activation(body.model().muscle_index(task->muscle), activation_scale * task->activation_N);
+      const int steps = static_cast<int>(std::lround(1.2 / dt));
+      ms = bench::time_ms([&] { last_inverted = body.step(dt).inverted_elements; }, steps).cpu_ms;
+      return body.positions_m();
+    };
+    double wrp_ms, lsd_ms, ref_ms;
+    Eigen::Matrix3Xd wrp, lsd, ref;
+    try {
+      wrp = run(MaterialLaw::kCorotational, 0.01, wrp_newton, solve::SolverKind::kCgLagged, wrp_ms);
+      r.extra["wrp_inverted_elements"] = last_inverted;
+      lsd = run(MaterialLaw::kLinear, 0.01, 1, solve::SolverKind::kCgLagged, lsd_ms);
+      const MaterialLaw ref_law = c.at("reference") == "neo_hookean" ? MaterialLaw::kNeoHookean : MaterialLaw::kYeoh;
+      ref = run(ref_law, ref_dt, 20, solve::SolverKind::kCholmod, ref_ms);
+      r.extra["ref_inverted_elements"] = last_inverted;
+    } catch (const Error& e) {
+      std::printf("task %s: %s\n", task->name.c_str(), e.what());
+      r.stable = false;
+      return r;
+    }
+    double mean[2] = {0, 0}, max[2] = {0, 0}, moved = 0;
+    const Eigen::Matrix3Xd* models[2] = {&wrp, &lsd};
+    for (int node : tongue.evaluation_nodes) {
+      moved = std::max(moved, (ref.col(node) - tongue.mesh.positions_m.col(node)).norm());
+      for (int m = 0; m < 2; ++m) {
+        const double e = (models[m]->col(node) - ref.col(node)).norm();
+        mean[m] += e / static_cast<double>(tongue.evaluation_nodes.size());
+        max[m] = std::max(max[m], e);
+      }
+    }
+    r.cost_ms = wrp_ms;
+    r.error = mean[0];
+    r.extra["activation_N"] = task->activation_N;
+    r.extra["ref_max_displacement_mm"] = 1e3 * moved;
+    r.extra["wrp_mean_mm"] = 1e3 * mean[0];
+    r.extra["wrp_max_mm"] = 1e3 * max[0];
+    r.extra["lsd_mean_mm"] = 1e3 * mean[1];
+    r.extra["lsd_max_mm"] = 1e3 * max[1];
+    r.extra["lsd_over_wrp_mean"] = mean[1] / mean[0];
+    r.extra["lsd_ms"] = lsd_ms;
+    r.extra["ref_ms"] = ref_ms;
+    return r;
+  });
+  sweep.write_csv(csv);
+  return 0;
+}
