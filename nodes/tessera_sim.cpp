@@ -17,12 +17,13 @@
 //                     /clock (rosgraph_msgs/Clock, simulated time), tf2 world_frame → <tool>
 // Running, the node advances one wrench tick at a time (paced by ~realtime_factor) and publishes after
 // each; between tissue steps the wrench comes from the contact re-evaluated at the tool's new pose
-// (Simulation::wrench_rate). Watchdog (world::CommandWatchdog, simulated time): a pose command later
-// than ~tool_command_timeout_s (its stamp behind the commander's clock as seen through the least-delayed
-// command) or stamped before the last accepted one is dropped with a warning; when no command has been
-// accepted for ~tool_command_timeout_s the tool holds its last pose, command_stale turns true and a
-// warning is logged (again when commands resume). With ~realtime_factor 0 (as fast as possible)
-// simulated time has no relation to the commander's clock and the watchdog is off. Surface nodes the
+// (Simulation::wrench_rate). A pose command is taken at the next haptic tick. Watchdog
+// (world::CommandWatchdog): a pose command later than ~tool_command_timeout_s (its stamp behind the
+// commander's clock as seen through the least-delayed command, timed on the wall clock times
+// ~realtime_factor, the pace of a commander slowed with the simulation) or stamped before the last
+// accepted one is dropped with a warning; when no command has been accepted for ~tool_command_timeout_s
+// of simulated time the tool holds its last pose, command_stale turns true and a warning is logged
+// (again when commands resume). With ~realtime_factor 0 (as fast as possible) the watchdog is off. Surface nodes the
 // tool passed over without contact (tunnelling) are logged as a warning (throttled).
 // With a fluid component, at each fluid hand-over, stamped with the fluid time of the state:
 //   publishes   tessera/fluid/cavity_pressure (sensor_msgs/FluidPressure, Pa gauge, not absolute)
@@ -67,6 +68,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "tessera/common/error.hpp"
@@ -166,7 +168,13 @@ class SimNode {
     const tessera::sim::Rate tick = sim_->wrench_rate();
     try {
       while (sim_->now_ns() < t_end_ns) {
+        {
+          std::lock_guard<std::mutex> command_lock(command_mutex_);
+          if (pending_pose_) sim_->command_tool_pose(*pending_pose_);
+          pending_pose_.reset();
+        }
         sim_->advance_to_ns(std::min(tick.next_tick_after(sim_->now_ns()), t_end_ns));
+        now_ns_ = sim_->now_ns();
         if (recorder_) recorder_->record(*sim_);
         publish();
       }
@@ -196,7 +204,11 @@ class SimNode {
       ROS_WARN_THROTTLE(1.0, "tessera_sim: the tool passed over %ld surface nodes without contact so far (tunnelling: "
                         "it moves more than half its radius per contact update)", w.tunnelled_nodes);
     }
-    const bool stale = realtime_factor_ > 0 && watchdog_.stale(sim_->now_ns());
+    bool stale;
+    {
+      std::lock_guard<std::mutex> command_lock(command_mutex_);
+      stale = realtime_factor_ > 0 && watchdog_.stale(sim_->now_ns());
+    }
     if (stale != command_stale_ || !stale_published_) {
       if (stale_published_)
         ROS_WARN("tessera_sim: %s", stale ? "no tool command within ~tool_command_timeout_s: the tool holds its last pose"
@@ -322,14 +334,18 @@ class SimNode {
     try {
       const Eigen::Isometry3d T = tessera::world::validate_pose_command(
           {p.x, p.y, p.z}, Eigen::Quaterniond(o.w, o.x, o.y, o.z), msg->header.frame_id, sim_->scene().world_frame);
-      std::lock_guard<std::mutex> lock(mutex_);
-      const auto verdict = watchdog_.receive(static_cast<std::int64_t>(msg->header.stamp.toNSec()), sim_->now_ns());
+      // Handed to the stepping thread through pending_pose_ (taken at its next tick), so a command is
+      // received, and timed by the watchdog, without waiting for a tissue step to finish.
+      std::lock_guard<std::mutex> lock(command_mutex_);
+      const double paced_s = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count() * realtime_factor_;
+      const auto verdict = watchdog_.receive(static_cast<std::int64_t>(msg->header.stamp.toNSec()),
+                                             static_cast<std::int64_t>(paced_s * 1e9), now_ns_.load());
       if (realtime_factor_ > 0 && verdict != tessera::world::CommandWatchdog::Verdict::kAccepted)
         throw tessera::Error(verdict == tessera::world::CommandWatchdog::Verdict::kLate
                                  ? "stale: late by " + std::to_string(watchdog_.last_lateness_s()) + " s (timeout ~tool_command_timeout_s)"
                                  : std::string("stale: stamped before the last accepted command"),
                              {"", 0, "header.stamp", -1});
-      sim_->command_tool_pose(T);
+      pending_pose_ = T;
       ++accepted_;
     } catch (const tessera::Error& e) {
       ++rejected_;
@@ -376,7 +392,12 @@ class SimNode {
   bool on_reset(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
     std::lock_guard<std::mutex> lock(mutex_);
     sim_->reset();
-    watchdog_.reset();
+    {
+      std::lock_guard<std::mutex> command_lock(command_mutex_);
+      watchdog_.reset();
+      pending_pose_.reset();
+    }
+    now_ns_ = sim_->now_ns();
     publish();
     return true;
   }
@@ -391,7 +412,10 @@ class SimNode {
 
   std::unique_ptr<Simulation> sim_;
   std::unique_ptr<tessera::world::Recorder> recorder_;
+  std::mutex command_mutex_;  // guards watchdog_, pending_pose_ and the command counts
   tessera::world::CommandWatchdog watchdog_;
+  std::optional<Eigen::Isometry3d> pending_pose_;
+  std::atomic<tessera::sim::TimeNs> now_ns_{0};
   bool command_stale_ = false, stale_published_ = false;
   long tunnelled_reported_ = 0;
   ros::Publisher image_pub_, info_pub_;  // the renderer component's frames

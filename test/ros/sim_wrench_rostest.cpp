@@ -134,16 +134,28 @@ TEST(TesseraSim, PublishedWrenchMatchesCoreAndBadPosesAreRejected) {
   const int more_steps = 100;
   const std::int64_t t_ns = step(step_client, more_steps);
 
-  // The same run in-process.
-  tessera::world::Simulation sim(tessera::scene::load_scene_file(scene_path), tessera::world::builtin_registry());
-  sim.step(steps_before_command);
+  // The same run in-process. tessera_sim takes a command at its next haptic tick, so the bag's pose,
+  // first seen after step `steps_before_command`, arrived either before that step or between its two
+  // haptic ticks: replay both and compare with the one that matches.
   const auto& q = commanded.pose.orientation;
   const auto& p = commanded.pose.position;
-  sim.command_tool_pose(tessera::world::validate_pose_command({p.x, p.y, p.z}, Eigen::Quaterniond(q.w, q.x, q.y, q.z),
-                                                              commanded.header.frame_id, "world"));
-  sim.step(1 + more_steps);
-  ASSERT_EQ(sim.now_ns(), t_ns);
-  const auto expected = sim.tool_wrench();
+  const Eigen::Isometry3d T = tessera::world::validate_pose_command({p.x, p.y, p.z}, Eigen::Quaterniond(q.w, q.x, q.y, q.z),
+                                                                    commanded.header.frame_id, "world");
+  auto replay = [&](bool mid_step) {
+    tessera::world::Simulation sim(tessera::scene::load_scene_file(scene_path), tessera::world::builtin_registry());
+    sim.step(steps_before_command);
+    if (mid_step) sim.advance_to_ns(sim.wrench_rate().next_tick_after(sim.now_ns()));
+    sim.command_tool_pose(T);
+    sim.advance_to_ns(t_ns);
+    return sim.tool_wrench();
+  };
+  const auto at_step = replay(false), mid_step = replay(true);
+  double measured_z;
+  {
+    std::lock_guard<std::mutex> l(inbox.mutex);
+    measured_z = inbox.wrench.wrench.force.z;
+  }
+  const auto expected = std::abs(measured_z - at_step.force_N.z()) <= std::abs(measured_z - mid_step.force_N.z()) ? at_step : mid_step;
   ASSERT_GT(expected.num_contacts, 0) << "the probe should be pressed into the block";
   ASSERT_GT(expected.force_N.z(), 0.01) << "the block should push the probe up";
 
@@ -162,7 +174,7 @@ TEST(TesseraSim, PublishedWrenchMatchesCoreAndBadPosesAreRejected) {
 
 
 // The watchdog (~tool_command_timeout_s, 0.1 s by default): with no command for longer than that the
-// tool is flagged stale; a fresh command clears the flag; a command that arrives 0.2 s late by the
+// tool is flagged stale; a fresh command clears the flag; a command that arrives 0.3 s late by the
 // commander's own clock is dropped with a warning and the tool keeps its last pose.
 bool stale_flag = false, stale_seen = false;
 void on_stale(const std_msgs::Bool::ConstPtr& m) {
@@ -211,8 +223,10 @@ TEST(TesseraSim, WatchdogFlagsSilenceAndDropsLateCommands) {
   }
   ASSERT_TRUE(moved) << "the fresh command never reached tessera_sim";
   EXPECT_TRUE(wait_for_stale(false));
-  step(step_client, 100);  // 0.2 s later the commander sends one 1 ms after the last: 0.199 s late
+  step(step_client, 100);  // 0.2 s of simulated time without a command
   EXPECT_TRUE(wait_for_stale(true));
+  // A command stamped 1 ms after the fresh one but sent at least 0.3 s (wall, realtime_factor 1) later.
+  ros::WallDuration(0.3).sleep();
   geometry_msgs::PoseStamped late = fresh;
   late.header.stamp.fromNSec(fresh.header.stamp.toNSec() + 1'000'000ull);
   late.pose.position.z = 0.025;

@@ -13,7 +13,7 @@ CommandWatchdog::CommandWatchdog(double timeout_s) {
   timeout_ns_ = sim::seconds_to_ns(timeout_s, "tool_command_timeout_s");
 }
 
-CommandWatchdog::Verdict CommandWatchdog::receive(std::int64_t stamp_ns, sim::TimeNs received_ns) {
+CommandWatchdog::Verdict CommandWatchdog::receive(std::int64_t stamp_ns, std::int64_t received_ns, sim::TimeNs sim_ns) {
   const std::int64_t lead = stamp_ns - received_ns;
   const std::int64_t late = lead_ns_ ? std::max<std::int64_t>(0, *lead_ns_ - lead) : 0;
   last_lateness_s_ = sim::ns_to_seconds(late);
@@ -21,7 +21,7 @@ CommandWatchdog::Verdict CommandWatchdog::receive(std::int64_t stamp_ns, sim::Ti
   if (late > timeout_ns_) return Verdict::kLate;
   lead_ns_ = lead_ns_ ? std::max(*lead_ns_, lead) : lead;
   last_stamp_ns_ = stamp_ns;
-  last_accepted_ns_ = received_ns;
+  last_accepted_ns_ = sim_ns;
   return Verdict::kAccepted;
 }
 
