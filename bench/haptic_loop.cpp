@@ -1,0 +1,129 @@
+// Haptic loop of the default scene in real time: the loop tessera_sim runs (one wrench tick at a time,
+// paced by the wall clock), driven by the probe bag's motion, with the achieved wrench rate and the
+// p99 period jitter.
+//
+// The tool follows press_motion of scripts/make_bags.py (the motion of data/bags/probe_press.bag:
+// 5 mm above the block, press 4 mm in over 1.5 s, slide 10 mm, retract; 6 s), repeated, sampled at
+// 100 Hz as the bag is. Each wall period of 1/(rate · speed) the loop advances the simulation by one
+// tick of the contact's rate group (Simulation::advance_to_ns) and reads the wrench; at the ticks where
+// the tissue steps too, that tick costs a tissue step. Figures: ticks run, achieved rate (ticks / wall
+// time), the period between tick starts (mean, p99 of |period − nominal|, max), ticks that overran
+// their period, and the CPU time of the tissue and wrench-only ticks.
+//
+// Usage: bench_haptic_loop [--seconds S = 60] [--speed F = 1] [--scene PATH = data/scenes/tissue_probe.yaml]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tessera/common/error.hpp"
+#include "tessera/world/simulation.hpp"
+
+using namespace tessera;
+
+namespace {
+
+double ramp(double t, double t0, double t1) {
+  if (t <= t0) return 0.0;
+  if (t >= t1) return 1.0;
+  return 0.5 - 0.5 * std::cos(M_PI * (t - t0) / (t1 - t0));
+}
+
+// scripts/make_bags.py press_motion (top face z = 0.02 m, probe radius 5 mm, block centre x = y = 0.02 m).
+Eigen::Vector3d press_motion(double t) {
+  const double z_free = 0.02 + 0.005 + 0.005, z_pressed = 0.02 + 0.005 - 0.004;
+  const double z = z_free + (z_pressed - z_free) * (ramp(t, 0.5, 2.0) - ramp(t, 4.5, 5.8));
+  return {0.02 - 0.005 + 0.010 * ramp(t, 2.3, 4.3), 0.02, z};
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(std::min<double>(v.size() - 1, std::floor(p * (v.size() - 1) + 0.5)))];
+}
+
+double thread_cpu_s() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  double seconds = 60.0, speed = 1.0;
+  std::string scene_path = std::string(TESSERA_DATA_DIR) + "/scenes/tissue_probe.yaml";
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc) seconds = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--speed") && i + 1 < argc) speed = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--scene") && i + 1 < argc) scene_path = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: bench_haptic_loop [--seconds S] [--speed F] [--scene PATH]\n");
+      return 2;
+    }
+  }
+  try {
+    world::Simulation sim(scene::load_scene_file(scene_path), world::builtin_registry());
+    const sim::Rate tick = sim.wrench_rate();
+    const sim::Rate main = sim::Rate::from_Hz(sim.scene().rate_Hz("main"));
+    using Clock = std::chrono::steady_clock;
+    const double nominal_s = tick.period_s() / speed;
+    std::vector<double> periods_s, tissue_cpu_s, wrench_cpu_s;
+    long overruns = 0, ticks = 0;
+    double peak_force_N = 0.0;
+    const Clock::time_point start = Clock::now();
+    Clock::time_point next = start, last_start = start;
+    while (std::chrono::duration<double>(Clock::now() - start).count() < seconds) {
+      std::this_thread::sleep_until(next);
+      const Clock::time_point t_start = Clock::now();
+      if (ticks > 0) periods_s.push_back(std::chrono::duration<double>(t_start - last_start).count());
+      last_start = t_start;
+      const sim::TimeNs t0 = sim.now_ns(), t1 = tick.next_tick_after(t0);
+      const double t_s = std::fmod(sim::ns_to_seconds(t0), 6.0);
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.translation() = press_motion(std::floor(t_s * 100.0) / 100.0);  // the bag's 100 Hz samples
+      sim.command_tool_pose(T);
+      const bool tissue_tick = main.ticks_before(t1) != main.ticks_before(t0);
+      const double c0 = thread_cpu_s();
+      sim.advance_to_ns(t1);
+      peak_force_N = std::max(peak_force_N, sim.tool_wrench().force_N.norm());
+      (tissue_tick ? tissue_cpu_s : wrench_cpu_s).push_back(thread_cpu_s() - c0);
+      ++ticks;
+      next += std::chrono::nanoseconds(static_cast<std::int64_t>(nominal_s * 1e9));
+      if (Clock::now() > next) {
+        ++overruns;
+        next = Clock::now();  // no catch-up burst: the next tick starts now
+      }
+    }
+    const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+    std::vector<double> jitter_s;
+    for (const double p : periods_s) jitter_s.push_back(std::abs(p - nominal_s));
+    double mean_period = 0.0;
+    for (const double p : periods_s) mean_period += p / periods_s.size();
+    auto mean = [](const std::vector<double>& v) {
+      double s = 0.0;
+      for (const double x : v) s += x;
+      return v.empty() ? 0.0 : s / v.size();
+    };
+    std::printf("# haptic loop: %s, wrench rate %.0f Hz, speed %.2f (nominal period %.3f ms), %.1f s wall\n",
+                sim.scene().name.c_str(), tick.Hz(), speed, nominal_s * 1e3, wall_s);
+    std::printf("ticks %ld  achieved %.1f Hz (%.1f %% of nominal)  simulated %.3f s\n", ticks, ticks / wall_s,
+                100.0 * ticks / wall_s * nominal_s, sim::ns_to_seconds(sim.now_ns()));
+    std::printf("period mean %.3f ms  p99 |period - nominal| %.3f ms  max period %.3f ms  overruns %ld (%.1f %%)\n",
+                mean_period * 1e3, percentile(jitter_s, 0.99) * 1e3,
+                periods_s.empty() ? 0.0 : *std::max_element(periods_s.begin(), periods_s.end()) * 1e3, overruns,
+                100.0 * overruns / std::max<long>(1, ticks));
+    std::printf("CPU per tick: with tissue step mean %.3f ms p99 %.3f ms (%zu ticks); wrench only mean %.3f ms p99 %.3f ms (%zu ticks)\n",
+                mean(tissue_cpu_s) * 1e3, percentile(tissue_cpu_s, 0.99) * 1e3, tissue_cpu_s.size(),
+                mean(wrench_cpu_s) * 1e3, percentile(wrench_cpu_s, 0.99) * 1e3, wrench_cpu_s.size());
+    std::printf("peak |F| %.4f N\n", peak_force_N);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_haptic_loop: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
