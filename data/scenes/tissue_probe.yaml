@@ -31,8 +31,11 @@ components:
     type: node_penalty
     rate: haptic
     # The contact force and its linearisation k n nᵀ, c n nᵀ per node go into the implicit tissue step,
-    # so the penalty may be stiff: at 2000 N/m per node the penalty is ~100x stiffer than the block
-    # under the probe (2 E* a ≈ 60 N/m for a 4 mm press), so the probe penetrates the surface by
-    # well under 0.1 mm while the tissue yields by millimetres.
-    stiffness_N_m: 2000
+    # so the penalty may be stiff (2e3 and 1e6 N/m are tested stable). At 500 N/m per node it is ~25x
+    # stiffer per node than the block under the probe (2 E* a ≈ 60 N/m over ~3 nodes for a 4 mm
+    # press): the probe penetrates the surface by < 0.1 mm while the tissue yields by millimetres, and
+    # the held force (0.10 N) is within 4 % of the 2000 N/m one. Stiffer is not better on this 5 mm
+    # mesh: the sphere (radius = node spacing) sinks between nodes when it slides and meets the next
+    # row from the side; the demo's sliding force then spikes to 1.3 N at 2000 N/m, 0.2 N at 500 N/m.
+    stiffness_N_m: 500
     damping_N_s_m: 0.05

@@ -178,7 +178,7 @@ namespace tessera::world {
 namespace {
 
 // The shipped default scene: a probe held 2 mm deep settles to a steady upward force (the contact
-// stiffness, 2000 N/m per node, is implicit in the tissue step).
+// stiffness, 500 N/m per node, is implicit in the tissue step).
 TEST(DefaultScene, HeldProbeForceSettles) {
   Simulation sim(scene::load_scene_file(std::filesystem::path(TESSERA_DATA_DIR) / "scenes/tissue_probe.yaml"),
                  builtin_registry());
@@ -189,8 +189,8 @@ TEST(DefaultScene, HeldProbeForceSettles) {
   const ToolWrench b = sim.tool_wrench();
   ASSERT_GT(a.num_contacts, 0);
   // At most k · penetration per contact node, and a real fraction of it once the block has yielded.
-  EXPECT_GT(a.force_N.z(), 0.25 * 2000.0 * a.max_penetration_m * a.num_contacts);
-  EXPECT_LE(a.force_N.norm(), 2000.0 * a.max_penetration_m * a.num_contacts * (1 + 1e-9));
+  EXPECT_GT(a.force_N.z(), 0.25 * 500.0 * a.max_penetration_m * a.num_contacts);
+  EXPECT_LE(a.force_N.norm(), 500.0 * a.max_penetration_m * a.num_contacts * (1 + 1e-9));
   EXPECT_NEAR(b.force_N.z(), a.force_N.z(), 0.01 * a.force_N.z());
 }
 
