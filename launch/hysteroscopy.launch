@@ -10,7 +10,7 @@
   <arg name="scene" default="$(find tessera)/data/scenes/hysteroscopy.yaml"/>
   <arg name="bag" default="$(find tessera)/data/bags/hysteroscope_survey.bag"/>
   <arg name="output_dir" default=""/>
-  <arg name="speed" default="0.04"/>
+  <arg name="speed" default="0.1"/>
   <arg name="bag_delay_s" default="1.0"/>
   <arg name="fluid_threading" default="real_time"/>
 

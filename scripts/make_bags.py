@@ -11,8 +11,8 @@
   hysteroscope_survey.bag  6 s for launch/hysteroscopy.launch (data/scenes/hysteroscopy.yaml):
                    /tessera/scope/pose_cmd at 100 Hz: the 5 mm scope enters from the inner os (tip at
                    z = 12 mm) to the cavity centre (z = 36 mm), sweeps ±0.25 rad about the cervix
-                   (pivot z = 6 mm), advances until its 2.5 mm tip cap presses the fundus wall (tip
-                   z = 66 mm, inner fundus at 65 mm) and withdraws; /tessera/fluid/valve_cmd and
+                   (pivot z = 6 mm), advances until its 2.5 mm tip cap presses 1.5 mm into the fundus
+                   wall (tip z = 64 mm, inner fundus at 65 mm) and withdraws; /tessera/fluid/valve_cmd and
                    pump_cmd: outflow shut (fill to 100 mmHg), both open at 3 s, pump 80 mmHg at 4 s,
                    both shut at 5 s.
 The motion is smooth (cosine ramps) so that the penalty contact's damping sees bounded velocities.
@@ -119,7 +119,7 @@ def scope_pose(t, insertion_m, yaw_rad):
 
 def scope_survey_motion(t):
     """Insertion [m] and yaw [rad] at time t: enter, sweep, touch the fundus, withdraw."""
-    insertion = 0.006 + 0.024 * ramp(t, 0.3, 1.8) + 0.030 * (ramp(t, 3.4, 4.6) - ramp(t, 5.0, 5.8))
+    insertion = 0.006 + 0.024 * ramp(t, 0.3, 1.8) + 0.028 * (ramp(t, 3.4, 4.6) - ramp(t, 5.0, 5.8))
     yaw = 0.25 * math.sin(2 * math.pi * (t - 1.8) / 1.5) if 1.8 <= t <= 3.3 else 0.0
     return insertion, yaw
 
