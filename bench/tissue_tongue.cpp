@@ -8,7 +8,8 @@
 // Knob: the reference law (yeoh: the paper's C₁ = 1152, C₂ = 540 Pa; neo_hookean: the same small-strain
 // E and ν without Yeoh's C₂ stiffening), which separates warping's error from the law's nonlinearity.
 // Usage: bench_tissue_tongue [--tasks ABCDE] [--weighting normalised|mean_mass] [--reference yeoh|neo_hookean]
-//                            [--ref-dt 0.005] [--wrp-newton 1] [--csv out.csv]
+//                            [--ref-dt 0.005] [--wrp-newton 1] [--activation-scale 1] [--duration 1.2]
+//                            [--poisson NU (all models; default the paper's 0.49)] [--csv out.csv]
 #include <omp.h>
 
 #include <cstring>
@@ -26,7 +27,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> weightings = {"normalised", "mean_mass"}, references = {"yeoh"};
   double ref_dt = 0.005;
   int wrp_newton = 1;
-  double activation_scale = 1.0;
+  double activation_scale = 1.0, duration_s = 1.2, poisson = 0.0;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--tasks") && i + 1 < argc) tasks = argv[++i];
     if (!std::strcmp(argv[i], "--weighting") && i + 1 < argc) weightings = {argv[++i]};
@@ -35,6 +36,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
     if (!std::strcmp(argv[i], "--wrp-newton") && i + 1 < argc) wrp_newton = std::atoi(argv[++i]);
     if (!std::strcmp(argv[i], "--activation-scale") && i + 1 < argc) activation_scale = std::atof(argv[++i]);
+    if (!std::strcmp(argv[i], "--duration") && i + 1 < argc) duration_s = std::atof(argv[++i]);
+    if (!std::strcmp(argv[i], "--poisson") && i + 1 < argc) poisson = std::atof(argv[++i]);
   }
   omp_set_num_threads(1);
   const Tongue tongue = make_tongue(1);
@@ -55,6 +58,7 @@ int main(int argc, char** argv) {
     auto run = [&](MaterialLaw law, double dt, int newton, solve::SolverKind solver, double& ms) {
       FemSpec s = tongue.spec;
       s.material = tongue_material(law);
+      if (poisson > 0.0) s.material.poisson_ratio = poisson;
       s.fibre_weighting = c.at("weighting") == "mean_mass" ? FibreWeighting::kMeanMass : FibreWeighting::kNormalised;
       FemOptions o;
       o.newton_iterations = newton;
@@ -62,7 +66,7 @@ int main(int argc, char** argv) {
       o.solver.kind = solver;
       FemBody body(FemModel::build(tongue.mesh, s), o);
       body.set_activation(body.model().muscle_index(task->muscle), activation_scale * task->activation_N);
-      const int steps = static_cast<int>(std::lround(1.2 / dt));
+      const int steps = static_cast<int>(std::lround(duration_s / dt));
       ms = bench::time_ms([&] { last_inverted = body.step(dt).inverted_elements; }, steps).cpu_ms;
       return body.positions_m();
     };
