@@ -16,6 +16,7 @@
 #include <std_msgs/Float64MultiArray.h>
 #include <tessera/Step.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -31,17 +32,21 @@
 namespace {
 
 // One fluid hand-over as seen through ROS: the stamped pressure and the commands that state used
-// (the valves message published right after it).
+// (the valves message the node publishes right after it, which carries no stamp).
 struct HandOver {
   double pressure_Pa = 0.0;
   std::vector<double> valves;
 };
 
+// Pressure and valves arrive on two connections with no order between them (a valves message can
+// be handled before the pressure published just ahead of it), so each topic is kept in its own
+// arrival order; roscpp calls one subscription's callbacks in order. The i-th valves message then
+// belongs to the i-th pressure: both topics are subscribed after the node's first publish and the
+// test waits for each hand-over before stepping on (see step_fluid_period).
 struct Inbox {
   std::mutex mutex;
-  std::map<std::int64_t, HandOver> by_stamp_ns;
-  std::int64_t last_stamp_ns = -1;
-  int valve_messages = 0;
+  std::vector<std::pair<std::int64_t, double>> pressures;  // (stamp [ns], cavity pressure [Pa])
+  std::vector<std::vector<double>> valves;
   sensor_msgs::PointCloud2 cloud;
   sensor_msgs::Image slice;
   std::vector<std::string> warnings;
@@ -51,13 +56,11 @@ Inbox inbox;
 
 void on_pressure(const sensor_msgs::FluidPressure::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
-  inbox.last_stamp_ns = static_cast<std::int64_t>(m->header.stamp.toNSec());
-  inbox.by_stamp_ns[inbox.last_stamp_ns].pressure_Pa = m->fluid_pressure;
+  inbox.pressures.emplace_back(static_cast<std::int64_t>(m->header.stamp.toNSec()), m->fluid_pressure);
 }
 void on_valves(const std_msgs::Float64MultiArray::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
-  ++inbox.valve_messages;
-  if (inbox.last_stamp_ns >= 0) inbox.by_stamp_ns[inbox.last_stamp_ns].valves = m->data;
+  inbox.valves.push_back(m->data);
 }
 void on_cloud(const sensor_msgs::PointCloud2::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
@@ -73,6 +76,8 @@ void on_log(const rosgraph_msgs::Log::ConstPtr& m) {
   inbox.warnings.push_back(m->msg);
 }
 
+// A hand-over is published before the step service answers, so waiting for it is waiting for
+// delivery (milliseconds); 10 s leaves a loaded 2-core machine plenty of room.
 bool wait_for(const std::function<bool()>& done, double timeout_s = 10.0) {
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
   while (ros::WallTime::now() < deadline) {
@@ -94,18 +99,31 @@ int count_warnings(const std::string& needle) {
 constexpr std::int64_t kFluidPeriodNs = 40'000'000;  // the scene's fluid rate, 25 Hz
 constexpr int kMainPerFluid = 4;                      // main 100 Hz
 
+// The hand-overs received so far, by stamp; filled only by step_fluid_period (test thread).
+std::map<std::int64_t, HandOver> handovers;
+std::vector<std::int64_t> stepped_stamps_ns;  // the hand-over each step_fluid_period call made, in order
+
 // One fluid period of main steps; returns once its hand-over (stamped at the previous fluid tick)
-// and the valves message after it have arrived. The first period from t = 0 hands nothing over.
+// and the valves message after it have arrived. Each call after the first period from t = 0 makes
+// exactly one hand-over, so after the k-th call both topics must hold exactly k messages, the
+// pressures with the stamps stepped, in order; a lost or extra message fails here instead of
+// pairing a valves message with the wrong state.
 std::int64_t step_fluid_period(ros::ServiceClient& client) {
   tessera::Step srv;
   srv.request.steps = kMainPerFluid;
   EXPECT_TRUE(client.call(srv));
   const std::int64_t stamp = srv.response.sim_time_ns - kFluidPeriodNs;
-  if (stamp == 0) return stamp;
-  EXPECT_TRUE(wait_for([&] {
-    auto it = inbox.by_stamp_ns.find(stamp);
-    return it != inbox.by_stamp_ns.end() && it->second.valves.size() == 3;
-  })) << "no fluid hand-over published for t = " << stamp << " ns";
+  stepped_stamps_ns.push_back(stamp);
+  const std::size_t n = stepped_stamps_ns.size();
+  EXPECT_TRUE(wait_for([&] { return inbox.pressures.size() >= n && inbox.valves.size() >= n; }))
+      << "no fluid hand-over published for t = " << stamp << " ns";
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  EXPECT_EQ(inbox.pressures.size(), n);
+  EXPECT_EQ(inbox.valves.size(), n);
+  for (std::size_t i = 0; i < std::min(n, inbox.pressures.size()); ++i)
+    EXPECT_EQ(inbox.pressures[i].first, stepped_stamps_ns[i]) << "hand-over " << i;
+  if (inbox.pressures.size() == n && inbox.valves.size() == n && inbox.pressures.back().first == stamp)
+    handovers[stamp] = {inbox.pressures.back().second, inbox.valves.back()};
   return stamp;
 }
 
@@ -118,14 +136,23 @@ TEST(Hysteroscopy, CavityPressureFollowsTheComplianceModelAndBadCommandsAreRejec
   const double tau_s = model.hydraulics.compliance_m3_Pa * model.hydraulics.inflow_resistance_Pa_s_m3;
   const double pump_Pa = 13332.0;
 
-  ros::Subscriber subs[] = {nh.subscribe("tessera/fluid/cavity_pressure", 100, on_pressure),
-                            nh.subscribe("tessera/fluid/valves", 100, on_valves),
-                            nh.subscribe("tessera/fluid/particles", 10, on_cloud),
-                            nh.subscribe("tessera/fluid/slice", 10, on_slice), nh.subscribe("/rosout", 100, on_log)};
   ros::Publisher valves = nh.advertise<std_msgs::Float64MultiArray>("tessera/fluid/valve_cmd", 10);
   ros::Publisher pump = nh.advertise<std_msgs::Float64>("tessera/fluid/pump_cmd", 10);
   ros::ServiceClient step = nh.serviceClient<tessera::Step>("tessera_sim/step");
   ASSERT_TRUE(step.waitForExistence(ros::Duration(60.0)));
+  // The first period from t = 0 hands nothing over. The node publishes its initial state (t = 0)
+  // before it serves ~step, so subscribing after this call keeps that message, which may reach one
+  // topic's connection and not the other's, out of both.
+  {
+    tessera::Step srv;
+    srv.request.steps = kMainPerFluid;
+    ASSERT_TRUE(step.call(srv));
+    ASSERT_EQ(srv.response.sim_time_ns, kFluidPeriodNs);
+  }
+  ros::Subscriber subs[] = {nh.subscribe("tessera/fluid/cavity_pressure", 100, on_pressure),
+                            nh.subscribe("tessera/fluid/valves", 100, on_valves),
+                            nh.subscribe("tessera/fluid/particles", 10, on_cloud),
+                            nh.subscribe("tessera/fluid/slice", 10, on_slice), nh.subscribe("/rosout", 100, on_log)};
   const ros::WallTime connect_deadline = ros::WallTime::now() + ros::WallDuration(30.0);
   auto connected = [&] {
     for (const auto& s : subs)
@@ -151,35 +178,33 @@ TEST(Hysteroscopy, CavityPressureFollowsTheComplianceModelAndBadCommandsAreRejec
   send_valves({1.0, 0.0});
   send_pump(pump_Pa);
   std::vector<std::int64_t> stamps;
-  for (int k = 0; k < 41; ++k) {
-    const std::int64_t s = step_fluid_period(step);
-    if (k > 0) stamps.push_back(s);  // the first call hands nothing over (stamp −40 ms)
-  }
-  std::unique_lock<std::mutex> lock(inbox.mutex);
+  for (int k = 0; k < 40; ++k) stamps.push_back(step_fluid_period(step));
+  ASSERT_EQ(handovers.size(), stamps.size()) << "some fluid hand-overs were not received whole";
   std::int64_t t_c_ns = -1;  // start of the first step that ran with the outflow shut
   for (const std::int64_t s : stamps) {
-    const HandOver& h = inbox.by_stamp_ns.at(s);
+    const HandOver& h = handovers.at(s);
     if (t_c_ns < 0 && h.valves == std::vector<double>{1.0, 0.0, pump_Pa}) t_c_ns = s - kFluidPeriodNs;
   }
   ASSERT_GE(t_c_ns, 0) << "the valve command never reached the fluid";
   ASSERT_LE(t_c_ns, 8 * kFluidPeriodNs) << "the valve command took more than 8 fluid periods to arrive";
-  const double p_c = t_c_ns == 0 ? model.initial_cavity_pressure_Pa : inbox.by_stamp_ns.at(t_c_ns).pressure_Pa;
+  const double p_c = t_c_ns == 0 ? model.initial_cavity_pressure_Pa : handovers.at(t_c_ns).pressure_Pa;
   int checked = 0;
   for (const std::int64_t s : stamps) {
     if (s <= t_c_ns) continue;
     const double t = 1e-9 * static_cast<double>(s - t_c_ns);
     const double expected = pump_Pa + (p_c - pump_Pa) * std::exp(-t / tau_s);
-    EXPECT_NEAR(inbox.by_stamp_ns.at(s).pressure_Pa, expected, 1e-9 * pump_Pa) << "t - t_c = " << t << " s";
+    EXPECT_NEAR(handovers.at(s).pressure_Pa, expected, 1e-9 * pump_Pa) << "t - t_c = " << t << " s";
     ++checked;
   }
   EXPECT_GE(checked, 30);
   // The time constant read back from two samples 1.2 s apart.
-  const double p1 = inbox.by_stamp_ns.at(t_c_ns + kFluidPeriodNs).pressure_Pa;
-  const double p2 = inbox.by_stamp_ns.at(t_c_ns + 31 * kFluidPeriodNs).pressure_Pa;
+  const double p1 = handovers.at(t_c_ns + kFluidPeriodNs).pressure_Pa;
+  const double p2 = handovers.at(t_c_ns + 31 * kFluidPeriodNs).pressure_Pa;
   EXPECT_NEAR(1.2 / std::log((pump_Pa - p1) / (pump_Pa - p2)), tau_s, 1e-6 * tau_s);
   EXPECT_GT(p2, 0.6 * pump_Pa);
 
   // Particles (x, y, z, blood) inside the fluid box and the mid-plane speed slice of the grid.
+  std::unique_lock<std::mutex> lock(inbox.mutex);
   const auto& g = model.grid;
   EXPECT_EQ(inbox.cloud.header.frame_id, scene.world_frame);
   ASSERT_GT(inbox.cloud.width, 0u);
@@ -210,14 +235,12 @@ TEST(Hysteroscopy, CavityPressureFollowsTheComplianceModelAndBadCommandsAreRejec
   send_valves({0.0, 0.0});
   std::vector<std::int64_t> held;
   for (int k = 0; k < 8; ++k) held.push_back(step_fluid_period(step));
-  lock.lock();
   std::vector<double> closed;
   for (const std::int64_t s : held)
-    if (inbox.by_stamp_ns.at(s).valves == std::vector<double>{0.0, 0.0, pump_Pa}) closed.push_back(inbox.by_stamp_ns.at(s).pressure_Pa);
+    if (handovers.at(s).valves == std::vector<double>{0.0, 0.0, pump_Pa}) closed.push_back(handovers.at(s).pressure_Pa);
   ASSERT_GE(closed.size(), 4u) << "the closing command did not reach the fluid within 4 fluid periods";
   for (double p : closed) EXPECT_NEAR(p, closed.front(), 1e-12 * pump_Pa);
   EXPECT_GT(closed.front(), p2);
-  lock.unlock();
 
   // --- Bad commands: each is rejected with a warning naming the field, the last good one is kept.
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -236,9 +259,8 @@ TEST(Hysteroscopy, CavityPressureFollowsTheComplianceModelAndBadCommandsAreRejec
     for (int k = 0; k < 2; ++k) s = step_fluid_period(step);
     return s;
   }();
-  lock.lock();
-  EXPECT_EQ(inbox.by_stamp_ns.at(after).valves, (std::vector<double>{0.0, 0.0, pump_Pa}));
-  EXPECT_NEAR(inbox.by_stamp_ns.at(after).pressure_Pa, closed.front(), 1e-12 * pump_Pa);
+  EXPECT_EQ(handovers.at(after).valves, (std::vector<double>{0.0, 0.0, pump_Pa}));
+  EXPECT_NEAR(handovers.at(after).pressure_Pa, closed.front(), 1e-12 * pump_Pa);
 }
 
 }  // namespace
