@@ -63,6 +63,24 @@ TEST(Muscle, FreeFloatingContractionKeepsZeroMomentum) {
   EXPECT_THROW(body.model().muscle_index("no_such_muscle"), Error);
 }
 
+// A static contraction: the block's x = 0 face is held and its x fibres pull. The static solve's
+// relative residual is scaled by the fibre load, so it converges in a few Newton iterations (it used
+// to run all of them and report a residual of 1e285), and the block shortens along x.
+TEST(Muscle, StaticContractionConverges) {
+  const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.02, 0.01, 0.01), 2, 1, 1, mesh::HexSplit::kFive);
+  FemSpec s;
+  s.material = testing::material(MaterialLaw::kCorotational, 1e4, 0.45);
+  s.muscles.push_back(MuscleSpec{"x_fibres", {{0, 1}, {1, 2}, {3, 4}, {4, 5}, {6, 7}, {7, 8}, {9, 10}, {10, 11}}});
+  for (int i = 0; i < box.num_nodes(); ++i)
+    if (box.positions_m(0, i) < 1e-12) s.fixed_nodes.push_back(i);
+  FemBody body = testing::make_body(box, s);
+  body.set_activation(0, 0.05);
+  const StepReport r = body.solve_static(50, 1e-10);
+  EXPECT_LE(r.residual, 1e-10);
+  EXPECT_LT(r.iterations, 20);
+  EXPECT_LT(body.positions_m().row(0).maxCoeff(), 0.02 - 1e-5);
+}
+
 // Table 1 of the tongue paper, task A (posterior genioglossus, 2 N for 1.2 s) on the 3600-tet
 // procedural tongue: WRP and LSD (h = 20 ms, once-linearised implicit Euler with the fibre Jacobian,
 // i.e. also the paper's 20 ms stability claim) against the Yeoh reference (Newton to 1e-6 per step),

@@ -485,11 +485,14 @@ StepReport FemBody::solve_static(int max_iterations, double tolerance) {
     for (int jf = 0; jf < nf; ++jf) s += r(red.free_dofs[jf]) * r(red.free_dofs[jf]);
     return std::sqrt(s);
   };
-  const double load = std::max(free_norm(m.gravity_force_N + state_.external_force_N), 1e-300);
   w.rhs.resize(nf);
   w.guess.resize(nf);
   FemEvaluation ev = evaluate(x, true);
   if (ev.invalid_element >= 0) fail("element inverted (J <= 0) in the initial configuration", "positions_m", ev.invalid_element);
+  // Residual scale: the applied loads, muscle fibres included (an activated muscle is the only load
+  // of a contraction; without it the relative residual was r / 1e-300 and never converged).
+  const double load =
+      std::max(free_norm(m.gravity_force_N + state_.external_force_N) + free_norm(ev.fibre_force_N), 1e-300);
   for (int k = 0; k < max_iterations; ++k) {
     const Eigen::Matrix3Xd r = ev.elastic_force_N + ev.fibre_force_N + m.gravity_force_N + state_.external_force_N;
     const double rnorm = free_norm(r);
