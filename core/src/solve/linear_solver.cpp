@@ -162,8 +162,7 @@ void LinearSolver::factorize(const SparseMatrix& A) {
     m.cg_jacobi.setMaxIterations(options_.max_iterations);
     m.cg_ichol.setTolerance(options_.tolerance);
     m.cg_ichol.setMaxIterations(options_.max_iterations);
-    m.cg_lagged.setTolerance(options_.tolerance);
-    m.cg_lagged.setMaxIterations(options_.max_iterations);
+    m.cg_lagged.setTolerance(options_.tolerance);  // its iteration limits are set per phase in solve()
   }
 }
 
