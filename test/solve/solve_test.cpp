@@ -37,6 +37,20 @@ void assemble(const ts::BlockPattern& p, const Eigen::MatrixXi& el, ts::SparseMa
   }
 }
 
+// The chain's random SPD system, sparse and dense, with a fixed right-hand side.
+struct ChainSystem {
+  ts::SparseMatrix A;
+  Eigen::MatrixXd D;
+  Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(36, -1.0, 2.0);
+};
+
+ChainSystem chain_system() {
+  const Eigen::MatrixXi el = chain_elements();
+  ChainSystem c;
+  assemble(ts::BlockPattern(12, el), el, c.A, c.D);
+  return c;
+}
+
 }  // namespace
 
 TEST(BlockPattern, AssemblyMatchesDenseAndColoursAreNodeDisjoint) {
@@ -78,12 +92,7 @@ TEST(BlockPattern, ReducedGatherIsTheFreeFreeSubmatrix) {
 }
 
 TEST(LinearSolver, EveryKindMatchesDenseCholesky) {
-  const Eigen::MatrixXi el = chain_elements();
-  const ts::BlockPattern p(12, el);
-  ts::SparseMatrix A;
-  Eigen::MatrixXd D;
-  assemble(p, el, A, D);
-  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(36, -1.0, 2.0);
+  const auto [A, D, b] = chain_system();
   const Eigen::VectorXd ref = D.llt().solve(b);
   for (const auto& name : ts::solver_names()) {
     ts::SolverOptions o;
@@ -107,12 +116,10 @@ TEST(LinearSolver, EveryKindMatchesDenseCholesky) {
 // matrix: a few iterations, no refactorisation) and refactorises within the solve when
 // refresh_iterations iterations with the old factor fall short; every solve is exact to the tolerance.
 TEST(LinearSolver, LaggedFactorIsKeptWhileItPaysAndRefreshedWhenItStops) {
-  const Eigen::MatrixXi el = chain_elements();
-  const ts::BlockPattern p(12, el);
-  ts::SparseMatrix A;
-  Eigen::MatrixXd D;
-  assemble(p, el, A, D);
-  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(36, -1.0, 2.0);
+  const ChainSystem c = chain_system();
+  const ts::SparseMatrix& A = c.A;
+  const Eigen::MatrixXd& D = c.D;
+  const Eigen::VectorXd& b = c.b;  // captured by the lambda below (a structured binding is not, in C++17)
   ts::SolverOptions o;
   o.kind = ts::SolverKind::kCgLagged;
   o.tolerance = 1e-10;
@@ -152,11 +159,7 @@ TEST(LinearSolver, LaggedFactorIsKeptWhileItPaysAndRefreshedWhenItStops) {
 }
 
 TEST(LinearSolver, IndefiniteMatrixIsAnError) {
-  const Eigen::MatrixXi el = chain_elements();
-  const ts::BlockPattern p(12, el);
-  ts::SparseMatrix A;
-  Eigen::MatrixXd D;
-  assemble(p, el, A, D);
+  ts::SparseMatrix A = chain_system().A;
   A.coeffRef(5, 5) = -1e6;
   for (const auto kind : {ts::SolverKind::kLdlt, ts::SolverKind::kCholmod, ts::SolverKind::kCgLagged}) {
     ts::SolverOptions o;
