@@ -64,7 +64,9 @@ TEST(Registry, ComponentsTheSceneDoesNotNameAreNeverConstructed) {
     EXPECT_EQ(r.constructed(unused), 0) << unused;
   EXPECT_EQ(counting_tool_calls, 0);
   EXPECT_FALSE(tissue_only.has_tool());
-  EXPECT_EQ(tissue_only.scheduler().num_groups(), 1);  // haptic steps nothing here: no group for it
+  // The tissue's hand-over and main; haptic steps nothing here: no group for it.
+  EXPECT_EQ(tissue_only.scheduler().num_groups(), 2);
+  EXPECT_EQ(tissue_only.scheduler().group_name(0), "tissue_hand_over");
 
   const Simulation with_tool = make("counting.yaml", kTissue + "  tool: {type: counting_tool}\n", r);
   EXPECT_EQ(counting_tool_calls, 1);

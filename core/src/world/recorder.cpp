@@ -70,12 +70,18 @@ void Recorder::write_summary(long commands_accepted, long commands_rejected) con
       << "recorded_steps: " << rows_ << "\n"
       << "peak_tool_force_N: " << peak_force_N_ << "\n"
       << "tool_commands: {accepted: " << commands_accepted << ", rejected: " << commands_rejected << "}\n";
+  auto name = [](Threading t) {
+    return t == Threading::kInline ? "inline" : t == Threading::kLockStep ? "lock_step" : "real_time";
+  };
+  if (sim_.tissue()) {
+    const HandOverStats& h = sim_.tissue_hand_over();
+    out << "tissue: {threading: " << name(sim_.tissue_threading()) << ", steps_posted: " << h.steps_posted
+        << ", steps_handed_over: " << h.steps_taken << ", skipped_ticks: " << h.skipped_ticks
+        << ", tissue_time_s: " << sim_.tissue_state().time_s << "}\n";
+  }
   if (sim_.has_fluid()) {
-    const FluidHandOverStats& h = sim_.fluid_hand_over();
-    const char* threading = sim_.fluid_threading() == FluidThreading::kInline     ? "inline"
-                            : sim_.fluid_threading() == FluidThreading::kLockStep ? "lock_step"
-                                                                                  : "real_time";
-    out << "fluid: {threading: " << threading << ", steps_posted: " << h.steps_posted << ", steps_handed_over: "
+    const HandOverStats& h = sim_.fluid_hand_over();
+    out << "fluid: {threading: " << name(sim_.fluid_threading()) << ", steps_posted: " << h.steps_posted << ", steps_handed_over: "
         << h.steps_taken << ", skipped_ticks: " << h.skipped_ticks << ", fluid_time_s: " << sim_.fluid_outputs().time_s
         << ", peak_cavity_pressure_Pa: " << peak_cavity_pressure_Pa_ << "}\n";
   }

@@ -83,11 +83,12 @@ class NodePenaltyContact final : public ContactModel {
     reset();
   }
 
-  void update(const collide::ToolModel& tool, const collide::ToolState& state, const tissue::DeformableBody& body,
-              double dt_s, collide::ContactResult* out) override {
-    const Eigen::Matrix3Xd& x = body.positions_m();
-    collide::compute_penalty_contact(model_, tool, state, x, body.velocities_m_s(), body.surface_nodes(), out);
-    if (friction_) apply_friction(state, body, dt_s, out);
+  void update(const collide::ToolModel& tool, const collide::ToolState& state, const TissueView& tissue, double dt_s,
+              collide::ContactResult* out) override {
+    const tissue::DeformableBody& body = tissue.body;
+    const Eigen::Matrix3Xd& x = tissue.state.positions_m;
+    collide::compute_penalty_contact(model_, tool, state, x, tissue.state.velocities_m_s, body.surface_nodes(), out);
+    if (friction_) apply_friction(state, x, dt_s, out);
     positions_previous_m_ = x;
     if (has_previous_)
       out->tunnelled_nodes = collide::count_tunnelled_nodes(tool, T_world_tool_previous_, state.T_world_tool, x, body.surface_nodes());
@@ -119,9 +120,7 @@ class NodePenaltyContact final : public ContactModel {
   const Eigen::VectorXd& friction_work_density_J_m2() const override { return friction_state_.work_density_J_m2; }
 
  private:
-  void apply_friction(const collide::ToolState& state, const tissue::DeformableBody& body, double dt_s,
-                      collide::ContactResult* out) {
-    const Eigen::Matrix3Xd& x = body.positions_m();
+  void apply_friction(const collide::ToolState& state, const Eigen::Matrix3Xd& x, double dt_s, collide::ContactResult* out) {
     const int n = static_cast<int>(x.cols());
     normal_.setZero(3, n);
     normal_force_N_.setZero(n);

@@ -37,9 +37,14 @@ Simulation::Simulation(scene::SceneFile scene, const Registry& registry)
 }
 
 // One scheduler group per rate group that steps something; faster groups first so that at a shared
-// tick the tool and contact update before the tissue step consumes their forces.
+// tick the tool and contact update before the tissue step consumes their forces. With a tissue, a
+// group registered first (so it runs first at each of its ticks) hands the tissue over at the
+// tissue's rate.
 std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
   auto scheduler = std::make_unique<sim::Scheduler>();
+  if (tissue_)
+    scheduler->add_group("tissue_hand_over", scene_.rate_Hz(scene_.find("tissue")->rate_group),
+                         [this](sim::TimeNs, double) { hand_over_tissue(); });
   std::vector<scene::RateGroupSpec> groups = scene_.rates;
   std::stable_sort(groups.begin(), groups.end(), [](const auto& a, const auto& b) { return a.rate_Hz > b.rate_Hz; });
   for (const auto& g : groups) {
@@ -55,7 +60,7 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
           if (steps_tool) update_tool(dt_s);
           if (steps_contact) update_contact(dt_s);
           if (steps_fluid) update_fluid(t_ns, dt_s);
-          if (steps_tissue) tissue_->step(dt_s);
+          if (steps_tissue) post_tissue(t_ns, dt_s);
           if (steps_view) update_view();  // what the scope sees at the end of this tick
         });
     if (g.name == "main") scheduler->set_main_group(id);
@@ -63,8 +68,11 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
   return scheduler;
 }
 
-// The fluid thread goes first: its step reads the engine, which the other members outlive.
-Simulation::~Simulation() { fluid_thread_.reset(); }
+// The engine threads go first: their steps read the engines, which the other members outlive.
+Simulation::~Simulation() {
+  fluid_thread_.reset();
+  tissue_thread_.reset();
+}
 
 void Simulation::step(int n_main_steps) { scheduler_->step(n_main_steps); }
 
@@ -81,7 +89,14 @@ double Simulation::main_dt_s() const { return 1.0 / scene_.rate_Hz("main"); }
 
 void Simulation::reset() {
   scheduler_ = make_scheduler();
-  if (tissue_) tissue_->reset();
+  if (tissue_) {
+    wait_tissue();
+    tissue_pending_.reset();
+    tissue_->reset();
+    tissue_visible_ = TissueState{0.0, tissue_->positions_m(), tissue_->velocities_m_s()};
+    tissue_posted_until_s_ = 0.0;
+    tissue_stats_ = HandOverStats{};
+  }
   tool_state_ = collide::ToolState{};
   if (tool_) {
     tool_state_.T_world_tool = tool_->T_world_tool_initial;
@@ -111,7 +126,7 @@ void Simulation::reset() {
 }
 
 void Simulation::update_view() {
-  view_frame_ = view_->render(tissue_->positions_m(), tool_state_.T_world_tool);
+  view_frame_ = view_->render(tissue_visible_.positions_m, tool_state_.T_world_tool);
   ++view_frames_;
 }
 
@@ -143,6 +158,25 @@ void Simulation::set_fluid_threading(FluidThreading threading) {
     fluid_thread_ = std::make_unique<sim::AsyncStep<FluidInputs, FluidOutputs>>(
         [this](const FluidInputs& in) { return step_fluid(in); });
   }
+}
+
+void Simulation::set_tissue_threading(Threading threading) {
+  if (!tissue_ || threading == tissue_threading_) {
+    tissue_threading_ = threading;
+    return;
+  }
+  wait_tissue();
+  tissue_threading_ = threading;
+  if (threading == Threading::kInline) {
+    tissue_thread_.reset();
+  } else if (!tissue_thread_) {
+    tissue_thread_ = std::make_unique<sim::AsyncStep<TissueInputs, TissueState>>(
+        [this](const TissueInputs& in) { return step_tissue(in); });
+  }
+}
+
+void Simulation::wait_tissue() {
+  if (tissue_thread_ && tissue_thread_->in_flight()) tissue_pending_ = tissue_thread_->take();
 }
 
 void Simulation::wait_fluid() {
@@ -194,9 +228,55 @@ void Simulation::update_tool(double dt_s) {
 }
 
 void Simulation::update_contact(double dt_s) {
-  contact_->update(tool_->model, tool_state_, *tissue_, dt_s, &contact_result_);
+  contact_->update(tool_->model, tool_state_, TissueView{*tissue_, tissue_visible_}, dt_s, &contact_result_);
   tunnelled_nodes_ += contact_result_.tunnelled_nodes;
-  apply_tissue_forces();
+}
+
+// Tissue tick k, first thing: the state at the end of step k − 1 becomes what the loop sees. A
+// real-time tick whose step in flight is not done changes nothing (the haptic loop goes on against
+// the last surface).
+void Simulation::hand_over_tissue() {
+  if (tissue_thread_ && tissue_thread_->in_flight()) {
+    if (tissue_threading_ == Threading::kRealTime && !tissue_thread_->ready()) {
+      ++tissue_stats_.skipped_ticks;
+      return;
+    }
+    tissue_pending_ = tissue_thread_->take();
+  }
+  if (tissue_pending_) {
+    tissue_visible_ = std::move(*tissue_pending_);
+    tissue_pending_.reset();
+    ++tissue_stats_.steps_taken;
+  }
+}
+
+// Tissue tick k, after the tool, contact and fluid of this tick: post step k with their loads (the
+// contact's linearisation goes with its forces, so the implicit step treats the contact stiffness
+// implicitly and is stable at any k; the fluid's wall pressure stays explicit). Nothing is posted
+// while a skipped real-time step is still in flight.
+void Simulation::post_tissue(sim::TimeNs t_ns, double dt_s) {
+  if (tissue_thread_ && tissue_thread_->in_flight()) return;
+  TissueInputs in;
+  const double end_s = sim::ns_to_seconds(t_ns) + dt_s;
+  in.dt_s = end_s - tissue_posted_until_s_;  // > dt_s only after skipped real-time ticks
+  in.end_time_s = tissue_posted_until_s_ = end_s;
+  in.force_N = contact_result_.node_force_N + fluid_force_N_;
+  in.contact_nodes = contact_result_.contact_nodes;
+  in.stiffness_N_m = contact_result_.node_stiffness_N_m;
+  in.damping_N_s_m = contact_result_.node_damping_N_s_m;
+  ++tissue_stats_.steps_posted;
+  if (tissue_thread_)
+    tissue_thread_->post(std::move(in));
+  else
+    tissue_pending_ = step_tissue(in);
+}
+
+// One tissue step on its inputs; touches only the body (it runs on the tissue thread when threaded).
+TissueState Simulation::step_tissue(const TissueInputs& in) {
+  tissue_->set_external_forces(in.force_N);
+  tissue_->set_external_stiffness(in.contact_nodes, in.stiffness_N_m, in.damping_N_s_m);
+  tissue_->step(in.dt_s);
+  return TissueState{in.end_time_s, tissue_->positions_m(), tissue_->velocities_m_s()};
 }
 
 // Fluid tick k: hand over the outputs of step k − 1, then post step k with the inputs as they are
@@ -220,8 +300,8 @@ void Simulation::update_fluid(sim::TimeNs t_ns, double dt_s) {
   in.commands = fluid_commands_;
   if (tool_) in.T_world_tip = tool_state_.T_world_tool;
   if (fluid_wall_from_tissue_) {
-    in.wall_m = tissue_->positions_m()(Eigen::all, cavity_.nodes);
-    in.wall_velocity_m_s = tissue_->velocities_m_s()(Eigen::all, cavity_.nodes);
+    in.wall_m = tissue_visible_.positions_m(Eigen::all, cavity_.nodes);
+    in.wall_velocity_m_s = tissue_visible_.velocities_m_s(Eigen::all, cavity_.nodes);
   }
   ++fluid_stats_.steps_posted;
   if (fluid_thread_)
@@ -258,24 +338,23 @@ void Simulation::take_fluid_outputs(FluidOutputs out) {
   if (fluid_wall_from_tissue_) {
     fluid_force_N_.setZero();
     fluid_force_N_(Eigen::all, cavity_.nodes) = fluid_outputs_.wall_force_N;
-    apply_tissue_forces();
   }
-}
-
-// The contact's linearisation goes with its forces, so the implicit tissue step treats the contact
-// stiffness implicitly (stable at any k; the fluid's wall pressure stays explicit).
-void Simulation::apply_tissue_forces() {
-  tissue_->set_external_forces(contact_result_.node_force_N + fluid_force_N_);
-  tissue_->set_external_stiffness(contact_result_.contact_nodes, contact_result_.node_stiffness_N_m,
-                                  contact_result_.node_damping_N_s_m);
 }
 
 std::uint64_t Simulation::state_hash() const {
   sim::StateHasher h;
   h.add(static_cast<std::int64_t>(now_ns()));
   if (tissue_) {
-    h.add(tissue_->positions_m());
-    h.add(tissue_->velocities_m_s());
+    if (tissue_thread_ && tissue_thread_->in_flight())
+      throw Error("state_hash while a tissue step is in flight (wait_tissue() first)", {"", 0, "state_hash", -1});
+    h.add(tissue_visible_.time_s);
+    h.add(tissue_visible_.positions_m);
+    h.add(tissue_visible_.velocities_m_s);
+    h.add(tissue_pending_ ? 1 : 0);
+    if (tissue_pending_) {
+      h.add(tissue_pending_->positions_m);
+      h.add(tissue_pending_->velocities_m_s);
+    }
   }
   h.add(tool_state_.T_world_tool.matrix());
   h.add(tool_state_.velocity_world_m_s);

@@ -20,6 +20,17 @@
 // (lock-step: the next tick waits for it, results bit-identical to inline; real time: the next
 // tick never waits — if the step is not done, the hand-over is skipped, the main loop keeps the
 // last outputs, and the next posted step covers the skipped time).
+//
+// The tissue hands over the same way (spec §5, haptic rate: "a 1 kHz haptic servo needs a local force
+// model ... updated by the main loop"): at tissue tick k the state at the end of step k − 1 (node
+// positions and velocities) becomes what the contact, the fluid wall and the renderer see
+// (tissue_state()); then the tool and the contact update against it, and step k is posted with the
+// contact forces and their linearisation k n nᵀ, c n nᵀ of this tick (and the fluid's wall load). At
+// the haptic ticks between two tissue ticks the contact is re-evaluated at the tool's new pose against
+// that last surface (the penalty against the last surface; the implicit step then takes the
+// linearised response). Threading picks where step k runs: inline, or on the tissue's own thread
+// (lock-step: bit-identical to inline; real time: a tissue step that is not done never delays a
+// haptic tick, the hand-over is skipped and the next posted step covers the skipped time).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -42,6 +53,19 @@
 
 namespace tessera::world {
 
+// The tissue as the haptic loop sees it: the state last handed over (tissue time, nodes).
+struct TissueState {
+  double time_s = 0.0;
+  Eigen::Matrix3Xd positions_m, velocities_m_s;
+};
+
+// What a contact update reads of the tissue: its topology (surface nodes and triangles, rest mesh,
+// never changed by a step) and the state last handed over.
+struct TissueView {
+  const tissue::DeformableBody& body;
+  const TissueState& state;
+};
+
 // Tool–tissue contact as a scene component. It owns what it carries from one update to the next
 // (friction forces and stick anchors, the friction-work density Ω_f, the last tool pose for the
 // tunnelling check): reset() restores its start, hash() adds it to the simulation's state hash.
@@ -49,8 +73,8 @@ class ContactModel {
  public:
   virtual ~ContactModel() = default;
   // One update over dt_s [s], the period of the contact's rate group.
-  virtual void update(const collide::ToolModel& tool, const collide::ToolState& state,
-                      const tissue::DeformableBody& body, double dt_s, collide::ContactResult* out) = 0;
+  virtual void update(const collide::ToolModel& tool, const collide::ToolState& state, const TissueView& tissue,
+                      double dt_s, collide::ContactResult* out) = 0;
   virtual void reset() = 0;
   virtual void hash(sim::StateHasher& h) const = 0;
   // Ω_f = ∫ τ_f · v dt per tissue node [J/m²] (zero off the surface, and everywhere without friction).
@@ -80,7 +104,18 @@ struct ToolWrench {
   bool tool_inside_tissue = false;  // the tool is inside the tissue and touches no surface node (a warning)
 };
 
-enum class FluidThreading { kInline, kLockStep, kRealTime };
+// Where an engine's steps run (the fluid's and the tissue's, each set on its own; see the header).
+enum class Threading { kInline, kLockStep, kRealTime };
+using FluidThreading = Threading;  // the name the fluid's callers use
+
+// What the main loop hands the tissue at a tissue tick: the external loads of this tick.
+struct TissueInputs {
+  double dt_s = 0.0;
+  double end_time_s = 0.0;                               // tissue time at the end of the step
+  Eigen::Matrix3Xd force_N;                              // contact + fluid wall, per node
+  std::vector<int> contact_nodes;                        // the contact's linearisation
+  std::vector<Eigen::Matrix3d> stiffness_N_m, damping_N_s_m;
+};
 
 // What the main loop hands the fluid engine at a fluid tick.
 struct FluidInputs {
@@ -103,12 +138,13 @@ struct FluidOutputs {
   Eigen::Matrix3Xd wall_force_N;        // per cavity-wall node (cavity_wall: tissue only)
 };
 
-// Fluid hand-over counts (tick counts, not timings).
-struct FluidHandOverStats {
+// Hand-over counts of an engine on its own thread (tick counts, not timings).
+struct HandOverStats {
   std::int64_t steps_posted = 0;
   std::int64_t steps_taken = 0;
   std::int64_t skipped_ticks = 0;       // real time: ticks at which the step in flight was not done
 };
+using FluidHandOverStats = HandOverStats;
 
 class Simulation {
  public:
@@ -163,12 +199,23 @@ class Simulation {
   const render::CameraModel* view_camera() const { return view_ ? &view_->camera() : nullptr; }
   std::int64_t view_frames() const { return view_frames_; }  // frames rendered since reset()
 
+  // The tissue state the haptic loop sees: the state at the end of the last step handed over.
+  const TissueState& tissue_state() const { return tissue_visible_; }
+  // Switches where tissue steps run; a step in flight is finished first and handed over as usual.
+  void set_tissue_threading(Threading threading);
+  Threading tissue_threading() const { return tissue_threading_; }
+  // Waits until no tissue step is in flight (its output is still handed over at the next tick).
+  void wait_tissue();
+  const HandOverStats& tissue_hand_over() const { return tissue_stats_; }
+  // The body itself, one step ahead of tissue_state() after a tissue tick; while a step is in flight
+  // on the tissue thread it may be read only after wait_tissue().
   tissue::DeformableBody* tissue() { return tissue_.get(); }
   const tissue::DeformableBody* tissue() const { return tissue_.get(); }
   const scene::SceneFile& scene() const { return scene_; }
   const sim::Scheduler& scheduler() const { return *scheduler_; }
 
-  // 64-bit digest of every state variable (time, tissue positions/velocities, tool state, forces).
+  // 64-bit digest of every state variable (time, tissue state seen and stepped, tool state, forces).
+  // Error while a tissue step is in flight (wait_tissue() first).
   std::uint64_t state_hash() const;
 
  private:
@@ -178,7 +225,9 @@ class Simulation {
   void update_fluid(sim::TimeNs t_ns, double dt_s);
   FluidOutputs step_fluid(const FluidInputs& in);
   void take_fluid_outputs(FluidOutputs out);
-  void apply_tissue_forces();
+  void hand_over_tissue();
+  void post_tissue(sim::TimeNs t_ns, double dt_s);
+  TissueState step_tissue(const TissueInputs& in);
   void update_view();
 
   scene::SceneFile scene_;
@@ -197,6 +246,12 @@ class Simulation {
   FluidOutputs fluid_outputs_;
   FluidHandOverStats fluid_stats_;
   Eigen::Matrix3Xd fluid_force_N_;       // wall pressure forces per tissue node
+  Threading tissue_threading_ = Threading::kInline;
+  std::optional<TissueState> tissue_pending_;  // done, handed over at the next tissue tick
+  std::unique_ptr<sim::AsyncStep<TissueInputs, TissueState>> tissue_thread_;
+  double tissue_posted_until_s_ = 0.0;   // tissue time at the end of the last posted step
+  TissueState tissue_visible_;
+  HandOverStats tissue_stats_;
   std::unique_ptr<render::ScopeView> view_;
   render::Frame view_frame_;
   std::int64_t view_frames_ = 0;
