@@ -65,19 +65,22 @@ TEST(JawTasks, ClosingStopsRigidlyAtTheBitePlane) {
 TEST(JawTasks, DentalContactStopsEveryToothPointAndSplitsTheBiteForce) {
   // N-point dental contact (spec §3.2-3.3): the mid-incisor and the left/right first-molar points, each a
   // unilateral row against the occlusal plane. Closing at 20 % closer drive: no point penetrates beyond
-  // 0.05 mm in any solver; where the MLCP is solved exactly (Bullet Dantzig/Lemke with its regularising
-  // CFM, and the implicit scheme) the two molars carry equal shares and, since the closers insert behind
-  // the dental arch, together more than the incisor.
+  // 0.05 mm and no contact ever pulls (reaction · plane normal ≥ 0 at every step) in any solver. Where the
+  // constraint problem is solved exactly (Bullet Dantzig/Lemke with its regularising CFM, the implicit
+  // scheme's MLCP and the RK4 reference's active set) the symmetric drive gives the two molars equal shares
+  // (within 2 %: Lemke's rejected steps fall back to Bullet's PGS pass) and, since the closers insert behind
+  // the dental arch, together more than the incisor. PGS splits the load by its sweep order instead
+  // (measured 108 / 24 N right / left): bench_jaw_solver §5 prints that split against iterations and CFM.
   std::vector<int> dental;
   for (std::size_t k = 0; k < model().planes.size(); ++k)
     if (model().planes[k].name.rfind("bite", 0) == 0) dental.push_back(static_cast<int>(k));
   ASSERT_EQ(dental.size(), 3u);
   const JawTask task = load_jaw_task(jaw_data_dir() / "tasks" / "close.yaml");
-  for (Solver solver : {Solver::kDantzig, Solver::kLemke, Solver::kImplicit, Solver::kSequentialImpulse, Solver::kReferenceRK4}) {
+  for (Solver solver : {Solver::kDantzig, Solver::kLemke, Solver::kImplicit, Solver::kReferenceRK4, Solver::kSequentialImpulse}) {
     SimOptions o = task.options;
     o.solver = solver;
     JawSimulator sim(model(), o);
-    double worst_m = 0.0;
+    double worst_m = 0.0, worst_push_N = 0.0;
     for (long i = 0; i < std::lround(task.duration_s / task.dt_s); ++i) {
       for (const auto& [name, timeline] : task.excitation) sim.excitations().set(name, timeline.at(sim.time_s()));
       sim.step(task.dt_s);
@@ -85,19 +88,57 @@ TEST(JawTasks, DentalContactStopsEveryToothPointAndSplitsTheBiteForce) {
         const PlaneConstraint& p = model().planes[k];
         const double g = p.normal_skull.dot(sim.T_world_skull().inverse() * sim.point_world(p.point) - p.plane_point_skull_m);
         worst_m = std::min(worst_m, g);
+        const Eigen::Vector3d n = sim.T_world_skull().linear() * p.normal_skull;
+        worst_push_N = std::min(worst_push_N, n.dot(sim.constraint_reactions()[k].force_N));
       }
     }
     EXPECT_GT(worst_m, -0.05e-3) << solver_name(solver);
-    if (solver == Solver::kSequentialImpulse || solver == Solver::kReferenceRK4) continue;
+    EXPECT_GE(worst_push_N, 0.0) << solver_name(solver);
+    if (solver == Solver::kSequentialImpulse) continue;
     const double incisor_N = sim.constraint_reactions()[dental[0]].force_N.norm();
     const double right_N = sim.constraint_reactions()[dental[1]].force_N.norm();
     const double left_N = sim.constraint_reactions()[dental[2]].force_N.norm();
     EXPECT_NEAR(left_N, right_N, 0.02 * right_N) << solver_name(solver);
     EXPECT_GT(left_N + right_N, incisor_N) << solver_name(solver);
     EXPECT_GT(incisor_N, 1.0) << solver_name(solver);  // all three in contact
-    // The split is the same solution in every exact solver: measured Dantzig 26.4 / 44.1 / 44.1 N.
+    // The split is the same solution in every exact solver: measured Dantzig 26.4 / 44.1 / 44.2 N,
+    // implicit and RK4 25.9 / 44.6 / 44.6 N.
     EXPECT_NEAR(incisor_N + left_N + right_N, 114.6, 3.0) << solver_name(solver);
   }
+}
+
+TEST(JawConstraints, ReferenceReportsTheContactImpulseOfTheStep) {
+  // The RK4 reference's reported reaction is the constraint impulse of the whole step over h (RK4-weighted
+  // stage forces plus the projection impulse). Check: with the jaw held shut by the closers, the
+  // mandible's momentum balance over one step, m Δv = h (Σ f + m g − c v) + h Σ F_contact, closes with the
+  // reported reactions; and in static contact they carry the closers' pull (Σ F ≈ total muscle force on
+  // the mandible along the bite normal).
+  SimOptions o;
+  o.solver = Solver::kReferenceRK4;
+  JawSimulator sim(model(), o);
+  sim.excitations().set("closers", 0.2);
+  for (int i = 0; i < 400; ++i) sim.step(1e-3);
+  const int mandible = model().body("mandible");
+  const Body& b = model().bodies[mandible];
+  const JawState before = sim.state();
+  const double h = 0.5e-3;  // one sub-step
+  std::vector<Eigen::Vector3d> f, t;
+  sim.force_elements(before, f, t);
+  sim.step(h);
+  const JawState& after = sim.state();
+  Eigen::Vector3d constraint_N = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < model().planes.size(); ++k)
+    if (model().planes[k].point.body == mandible) constraint_N += sim.constraint_reactions()[k].force_N;
+  const Eigen::Vector3d applied_N = f[mandible] + b.mass_kg * model().gravity_m_per_s2 -
+                                    b.mass_kg * b.linear_damping_per_s * before.bodies[mandible].velocity_m_per_s;
+  const Eigen::Vector3d dp = b.mass_kg * (after.bodies[mandible].velocity_m_per_s - before.bodies[mandible].velocity_m_per_s);
+  // Static: Δp ≈ 0 and the constraints cancel the applied force (≈ 300 N of closer pull) to 0.1 %.
+  EXPECT_LT(dp.norm() / h, 1e-3 * applied_N.norm());
+  EXPECT_LT((applied_N + constraint_N).norm(), 1e-3 * applied_N.norm());
+  double bite_N = 0.0;
+  for (std::size_t k = 0; k < model().planes.size(); ++k)
+    if (model().planes[k].name.rfind("bite", 0) == 0) bite_N += sim.constraint_reactions()[k].force_N.norm();
+  EXPECT_GT(bite_N, 100.0);
 }
 
 TEST(JawTasks, ProtrusionConvergesToAForwardPosition) {

@@ -29,6 +29,22 @@ Eigen::Matrix3d world_inertia(const Body& b, const Eigen::Matrix3d& R) {
   return R * b.principal_inertia_kg_m2.asDiagonal() * R.transpose();
 }
 
+// Bullet's Lemke back end maps the bounds λ ∈ [lo, hi] onto a pure LCP and, on this model, sometimes
+// returns a solution outside them (a unilateral row pulling by up to ~2 N in the close task) while
+// reporting success. Such a solution is refused here, so btMLCPSolver falls back to its sequential-impulse
+// pass for that step, as it does for the overflows Bullet's own check catches.
+class BoundedLemkeSolver : public btLemkeSolver {
+ public:
+  bool solveMLCP(const btMatrixXu& A, const btVectorXu& b, btVectorXu& x, const btVectorXu& lo, const btVectorXu& hi,
+                 const btAlignedObjectArray<int>& limitDependency, int numIterations, bool useSparsity = true) override {
+    if (!btLemkeSolver::solveMLCP(A, b, x, lo, hi, limitDependency, numIterations, useSparsity)) return false;
+    const btScalar tol = btScalar(1e-7);  // N·s, single-precision round-off of impulses of order 0.1 N·s
+    for (int i = 0; i < x.size(); ++i)
+      if (x[i] < lo[i] - tol || x[i] > hi[i] + tol) return false;
+    return true;
+  }
+};
+
 }  // namespace
 
 Solver parse_solver(const std::string& name, const std::string& field) {
@@ -186,18 +202,20 @@ struct ConstraintKinematics {
     return out;
   }
 
-  // Wrench of Gᵀλ (λ: row forces) on each constraint's first dynamic body, about its point, into
-  // sim.reactions_.
-  void accumulate_reactions(const Rows& r, const Eigen::VectorXd& lambda, const JawState& s) const {
-    const JawModel& m = sim.model_;
+  // Adds the wrench of weight · Gᵀλ (λ: row forces) on each constraint's first dynamic body, about its
+  // point, to sim.reactions_ (cleared by clear_reactions()).
+  void clear_reactions() const {
     for (Wrench& w : sim.reactions_) w = Wrench{};
+  }
+  void accumulate_reactions(const Rows& r, const Eigen::VectorXd& lambda, const JawState& s, double weight = 1.0) const {
+    const JawModel& m = sim.model_;
     for (int i = 0; i < static_cast<int>(r.owner.size()); ++i) {
       const int k = r.owner[i];
       const bool plane = k < static_cast<int>(m.planes.size());
       const int body = plane ? m.planes[k].point.body : m.hinges[k - m.planes.size()].body_a;
       const int j = slot[body];
-      const Eigen::Vector3d F = r.J.row(i).segment<3>(6 * j).transpose() * lambda[i];
-      const Eigen::Vector3d T = r.J.row(i).segment<3>(6 * j + 3).transpose() * lambda[i];
+      const Eigen::Vector3d F = r.J.row(i).segment<3>(6 * j).transpose() * (weight * lambda[i]);
+      const Eigen::Vector3d T = r.J.row(i).segment<3>(6 * j + 3).transpose() * (weight * lambda[i]);
       const BodyState& b = s.bodies[body];
       const Eigen::Vector3d local =
           plane ? m.planes[k].point.point_body_m : m.bodies[body].T_skull_body.inverse() * m.hinges[k - m.planes.size()].pivot_skull_m;
@@ -208,9 +226,12 @@ struct ConstraintKinematics {
   }
 
   // `iterations` Gauss–Newton steps; one suffices when the drift per step is small (Bullet sub-steps).
-  void project_positions(JawState& s, int iterations) const {
+  // The unilateral rows projected are those penetrating at the start (held for every iteration, so that a
+  // row the first step lifts to g ≈ 0⁺ is not dropped and overshot by the next); returns them.
+  std::vector<char> project_positions(JawState& s, int iterations) const {
+    const std::vector<char> active = where(s, 0.0);
     for (int it = 0; it < iterations; ++it) {
-      const Rows r = rows(s, where(s, 0.0));
+      const Rows r = rows(s, active);
       const Eigen::MatrixXd MJt = inverse_mass(s) * r.J.transpose();
       const Eigen::VectorXd d = -MJt * solve_schur(r.J * MJt, r.g);
       for (std::size_t j = 0; j < dyn.size(); ++j) {
@@ -219,9 +240,13 @@ struct ConstraintKinematics {
         b.orientation = (exp_map(d.segment<3>(6 * j + 3)) * b.orientation).normalized();
       }
     }
+    return active;
   }
 
-  void project_velocities(JawState& s) const {
+  // Velocity projection u ← u + M⁻¹ Gᵀ μ with G u⁺ = 0 on the bilateral rows and on the unilateral rows
+  // that touch (g ≤ 1 nm or in_contact, per plane) and approach; a unilateral row whose impulse μ would pull (μ < 0) is released (the most
+  // negative first) and the rest re-solved, so contacts only push. Returns the rows and impulses μ (N·s).
+  void project_velocities(JawState& s, const std::vector<char>& in_contact, Rows& kept, Eigen::VectorXd& impulse) const {
     const JawModel& m = sim.model_;
     Rows r = rows(s, std::vector<char>(m.planes.size(), 1));
     Eigen::VectorXd u(6 * dyn.size());
@@ -229,13 +254,27 @@ struct ConstraintKinematics {
       u.segment<3>(6 * j) = s.bodies[dyn[j]].velocity_m_per_s;
       u.segment<3>(6 * j + 3) = s.bodies[dyn[j]].angular_velocity_rad_per_s;
     }
-    std::vector<int> keep;  // a unilateral row only if it touches and approaches
+    std::vector<int> keep;  // a unilateral row only if it touches (or was just projected) and approaches
     for (int i = 0; i < static_cast<int>(r.owner.size()); ++i)
-      if (!is_unilateral(r.owner[i]) || (r.g[i] <= 1e-9 && r.J.row(i).dot(u) < 0.0)) keep.push_back(i);
-    Eigen::MatrixXd J(keep.size(), u.size());
-    for (std::size_t i = 0; i < keep.size(); ++i) J.row(i) = r.J.row(keep[i]);
-    const Eigen::MatrixXd MJt = inverse_mass(s) * J.transpose();
-    u -= MJt * solve_schur(J * MJt, J * u);
+      if (!is_unilateral(r.owner[i]) || ((r.g[i] <= 1e-9 || in_contact[r.owner[i]]) && r.J.row(i).dot(u) < 0.0))
+        keep.push_back(i);
+    const Eigen::MatrixXd Minv = inverse_mass(s);
+    for (;;) {
+      kept.J.resize(static_cast<Eigen::Index>(keep.size()), u.size());
+      kept.owner.clear();
+      for (std::size_t i = 0; i < keep.size(); ++i) kept.J.row(i) = r.J.row(keep[i]), kept.owner.push_back(r.owner[keep[i]]);
+      const Eigen::MatrixXd MJt = Minv * kept.J.transpose();
+      impulse = -solve_schur(kept.J * MJt, kept.J * u);
+      int pulling = -1;
+      for (int i = 0; i < static_cast<int>(keep.size()); ++i)
+        if (is_unilateral(kept.owner[i]) && impulse[i] < 0.0 && (pulling < 0 || impulse[i] < impulse[pulling])) pulling = i;
+      if (pulling >= 0) {
+        keep.erase(keep.begin() + pulling);
+        continue;
+      }
+      u += MJt * impulse;
+      break;
+    }
     for (std::size_t j = 0; j < dyn.size(); ++j) {
       s.bodies[dyn[j]].velocity_m_per_s = u.segment<3>(6 * j);
       s.bodies[dyn[j]].angular_velocity_rad_per_s = u.segment<3>(6 * j + 3);
@@ -307,7 +346,7 @@ struct BulletBackend : JawSimulator::Backend, ConstraintKinematics {
       solver = std::make_unique<btSequentialImpulseConstraintSolver>();
     } else {
       if (o.solver == Solver::kLemke)
-        mlcp = std::make_unique<btLemkeSolver>();
+        mlcp = std::make_unique<BoundedLemkeSolver>();
       else
         mlcp = std::make_unique<btDantzigSolver>();
       solver = std::make_unique<btMLCPSolver>(mlcp.get());
@@ -474,19 +513,21 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
   void load(const JawState& s) override { touching = where(s, 1e-9); }
 
   void substep(JawState& s, double h) override {
-    Eigen::VectorXd lambda;
-    Rows r0;
     // Classical RK4: stage k_i = (velocities of the stage state, u̇ at it); the quaternion derivative
-    // ½ [0, ω] ⊗ q uses each stage's own orientation.
-    const Eigen::VectorXd a1 = acceleration(s, &lambda, &r0);
+    // ½ [0, ω] ⊗ q uses each stage's own orientation. Each stage's constraint forces λ_i are kept: the
+    // step's velocity change is h Σ b_i M⁻¹(f_i + G_iᵀλ_i) with b = (1/6, 1/3, 1/3, 1/6), so Σ b_i G_iᵀλ_i is
+    // the constraint force the step applied.
+    Eigen::VectorXd lam[4];
+    Rows r[4];
+    const Eigen::VectorXd a1 = acceleration(s, &lam[0], &r[0]);
     auto stage_rate = [&](const JawState& st, const JawState& base, const Eigen::VectorXd& udot, double hh) {
       JawState out = base;
       for (std::size_t j = 0; j < dyn.size(); ++j) {
-        const BodyState& r = st.bodies[dyn[j]];
+        const BodyState& b0 = st.bodies[dyn[j]];
         BodyState& b = out.bodies[dyn[j]];
-        b.position_m += hh * r.velocity_m_per_s;
-        const Eigen::Quaterniond wq(0.0, r.angular_velocity_rad_per_s.x(), r.angular_velocity_rad_per_s.y(),
-                                    r.angular_velocity_rad_per_s.z());
+        b.position_m += hh * b0.velocity_m_per_s;
+        const Eigen::Quaterniond wq(0.0, b0.angular_velocity_rad_per_s.x(), b0.angular_velocity_rad_per_s.y(),
+                                    b0.angular_velocity_rad_per_s.z());
         b.orientation.coeffs() += 0.5 * hh * (wq * st.bodies[dyn[j]].orientation).coeffs();
         b.velocity_m_per_s += hh * udot.segment<3>(6 * j);
         b.angular_velocity_rad_per_s += hh * udot.segment<3>(6 * j + 3);
@@ -494,11 +535,11 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
       return out;
     };
     const JawState s2 = stage_rate(s, s, a1, 0.5 * h);
-    const Eigen::VectorXd a2 = acceleration(s2, nullptr, nullptr);
+    const Eigen::VectorXd a2 = acceleration(s2, &lam[1], &r[1]);
     const JawState s3 = stage_rate(s2, s, a2, 0.5 * h);
-    const Eigen::VectorXd a3 = acceleration(s3, nullptr, nullptr);
+    const Eigen::VectorXd a3 = acceleration(s3, &lam[2], &r[2]);
     const JawState s4 = stage_rate(s3, s, a3, h);
-    const Eigen::VectorXd a4 = acceleration(s4, nullptr, nullptr);
+    const Eigen::VectorXd a4 = acceleration(s4, &lam[3], &r[3]);
     JawState next = s;
     next = stage_rate(s, next, a1, h / 6);
     next = stage_rate(s2, next, a2, h / 3);
@@ -506,16 +547,24 @@ struct Rk4Backend : JawSimulator::Backend, ConstraintKinematics {
     next = stage_rate(s4, next, a4, h / 6);
     for (int b : dyn) next.bodies[b].orientation.normalize();
 
-    // Reactions at the start of the step.
-    accumulate_reactions(r0, lambda, s);
-
-    // Projection: positions onto g = 0 (unilateral rows where they penetrate), then velocities onto
-    // G u = 0 (unilateral rows only against approach: an inelastic impact).
-    project_positions(next, 3);
-    project_velocities(next);
+    // Projection: positions onto g = 0 (unilateral rows where they penetrate; no momentum change), then
+    // velocities onto G u = 0 (unilateral rows only against approach: an inelastic impact, impulse μ).
+    const std::vector<char> hit = project_positions(next, 3);
+    Rows rv;
+    Eigen::VectorXd impulse;
+    project_velocities(next, hit, rv, impulse);
+    // Reported reaction = the constraint impulse of the whole step over h: the RK4-weighted stage forces
+    // plus the projection impulse μ/h. A contact that the stages leave out (apart at the step start) but
+    // that stops the approach at the end of the step is reported with the force it applied.
+    clear_reactions();
+    const JawState* stage_state[4] = {&s, &s2, &s3, &s4};
+    const double weight[4] = {1.0 / 6, 1.0 / 3, 1.0 / 3, 1.0 / 6};
+    for (int i = 0; i < 4; ++i) accumulate_reactions(r[i], lam[i], *stage_state[i], weight[i]);
+    accumulate_reactions(rv, impulse, next, 1.0 / h);
     next.time_s = s.time_s;
     s = next;
     touching = where(s, 1e-9);
+    for (std::size_t k = 0; k < touching.size(); ++k) touching[k] = touching[k] || hit[k];
   }
 };
 
@@ -633,6 +682,7 @@ struct ImplicitBackend : JawSimulator::Backend, ConstraintKinematics {
       st.position_m += h * st.velocity_m_per_s;
       st.orientation = (exp_map(h * st.angular_velocity_rad_per_s) * st.orientation).normalized();
     }
+    clear_reactions();
     accumulate_reactions(r, lambda / h, s);
     if (sim.options_.projection) project_positions(s, 1);
   }

@@ -68,7 +68,9 @@ struct JawState {
   Eigen::VectorXd activations;    // per muscle
 };
 
-// Reaction of one constraint on its (first) dynamic body, at the constraint point, world frame.
+// Reaction of one constraint on its (first) dynamic body, at the constraint point, world frame: the
+// constraint impulse of the last sub-step over its length h (Bullet: the solver's applied impulse; RK4:
+// the RK4-weighted stage forces plus the projection impulse; implicit: the MLCP impulse).
 struct Wrench {
   Eigen::Vector3d force_N = Eigen::Vector3d::Zero();
   Eigen::Vector3d torque_Nm = Eigen::Vector3d::Zero();  // about the constraint point
