@@ -5,12 +5,17 @@
 // The tool follows press_motion of scripts/make_bags.py (the motion of data/bags/probe_press.bag:
 // 5 mm above the block, press 4 mm in over 1.5 s, slide 10 mm, retract; 6 s), repeated, sampled at
 // 100 Hz as the bag is. Each wall period of 1/(rate · speed) the loop advances the simulation by one
-// tick of the contact's rate group (Simulation::advance_to_ns) and reads the wrench; at the ticks where
-// the tissue steps too, that tick costs a tissue step. Figures: ticks run, achieved rate (ticks / wall
-// time), the period between tick starts (mean, p99 of |period − nominal|, max), ticks that overran
-// their period, and the CPU time of the tissue and wrench-only ticks.
+// tick of the contact's rate group (Simulation::advance_to_ns) and reads the wrench. With
+// --tissue-threading real_time (the default, what tessera_sim does with ~tissue_threading real_time)
+// the tissue steps on its own thread and hands over at the tissue ticks it has finished; inline, a
+// tick where the tissue steps costs the tissue step on the haptic thread. Figures: ticks run, achieved
+// rate (ticks / wall time), the period between tick starts (mean, mean and p99 of |period − nominal|,
+// max), ticks that overran their period, the haptic thread's CPU time at tissue ticks and at the
+// others, and the tissue's achieved rate (steps handed over / wall time) and skipped hand-overs.
 //
 // Usage: bench_haptic_loop [--seconds S = 60] [--speed F = 1] [--scene PATH = data/scenes/tissue_probe.yaml]
+//                          [--tissue-threading inline|lock_step|real_time = real_time]
+//                          [--priority P = 80: SCHED_FIFO priority of the haptic thread, 0 = time-shared]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -21,6 +26,7 @@
 #include <vector>
 
 #include "tessera/common/error.hpp"
+#include "tessera/sim/thread_priority.hpp"
 #include "tessera/world/simulation.hpp"
 
 using namespace tessera;
@@ -57,17 +63,28 @@ double thread_cpu_s() {
 int main(int argc, char** argv) {
   double seconds = 60.0, speed = 1.0;
   std::string scene_path = std::string(TESSERA_DATA_DIR) + "/scenes/tissue_probe.yaml";
+  std::string threading = "real_time";
+  int priority = 80;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--seconds") && i + 1 < argc) seconds = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--speed") && i + 1 < argc) speed = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--scene") && i + 1 < argc) scene_path = argv[++i];
+    else if (!std::strcmp(argv[i], "--tissue-threading") && i + 1 < argc) threading = argv[++i];
+    else if (!std::strcmp(argv[i], "--priority") && i + 1 < argc) priority = std::atoi(argv[++i]);
     else {
-      std::fprintf(stderr, "usage: bench_haptic_loop [--seconds S] [--speed F] [--scene PATH]\n");
+      std::fprintf(stderr, "usage: bench_haptic_loop [--seconds S] [--speed F] [--scene PATH] "
+                           "[--tissue-threading inline|lock_step|real_time] [--priority P]\n");
       return 2;
     }
   }
   try {
     world::Simulation sim(scene::load_scene_file(scene_path), world::builtin_registry());
+    if (threading == "lock_step") sim.set_tissue_threading(world::Threading::kLockStep);
+    else if (threading == "real_time") sim.set_tissue_threading(world::Threading::kRealTime);
+    else if (threading != "inline") throw Error("--tissue-threading must be inline, lock_step or real_time", {"", 0, "--tissue-threading", -1});
+    // After the tissue thread has started: a thread inherits its creator's policy, and the tissue
+    // thread must stay time-shared.
+    const std::string refused = priority > 0 ? sim::request_realtime_priority(priority) : "time-shared";
     const sim::Rate tick = sim.wrench_rate();
     const sim::Rate main = sim::Rate::from_Hz(sim.scene().rate_Hz("main"));
     using Clock = std::chrono::steady_clock;
@@ -100,6 +117,7 @@ int main(int argc, char** argv) {
       }
     }
     const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+    const world::HandOverStats tissue = sim.tissue_hand_over();
     std::vector<double> jitter_s;
     for (const double p : periods_s) jitter_s.push_back(std::abs(p - nominal_s));
     double mean_period = 0.0;
@@ -109,15 +127,19 @@ int main(int argc, char** argv) {
       for (const double x : v) s += x;
       return v.empty() ? 0.0 : s / v.size();
     };
-    std::printf("# haptic loop: %s, wrench rate %.0f Hz, speed %.2f (nominal period %.3f ms), %.1f s wall\n",
-                sim.scene().name.c_str(), tick.Hz(), speed, nominal_s * 1e3, wall_s);
+    std::printf("# haptic loop: %s, wrench rate %.0f Hz, speed %.2f (nominal period %.3f ms), tissue threading %s, haptic thread %s, %.1f s wall\n",
+                sim.scene().name.c_str(), tick.Hz(), speed, nominal_s * 1e3, threading.c_str(),
+                refused.empty() ? ("SCHED_FIFO " + std::to_string(priority)).c_str() : refused.c_str(), wall_s);
     std::printf("ticks %ld  achieved %.1f Hz (%.1f %% of nominal)  simulated %.3f s\n", ticks, ticks / wall_s,
                 100.0 * ticks / wall_s * nominal_s, sim::ns_to_seconds(sim.now_ns()));
-    std::printf("period mean %.3f ms  p99 |period - nominal| %.3f ms  max period %.3f ms  overruns %ld (%.1f %%)\n",
-                mean_period * 1e3, percentile(jitter_s, 0.99) * 1e3,
+    std::printf("period mean %.3f ms  |period - nominal| mean %.3f ms p99 %.3f ms  max period %.3f ms  overruns %ld (%.1f %%)\n",
+                mean_period * 1e3, mean(jitter_s) * 1e3, percentile(jitter_s, 0.99) * 1e3,
                 periods_s.empty() ? 0.0 : *std::max_element(periods_s.begin(), periods_s.end()) * 1e3, overruns,
                 100.0 * overruns / std::max<long>(1, ticks));
-    std::printf("CPU per tick: with tissue step mean %.3f ms p99 %.3f ms (%zu ticks); wrench only mean %.3f ms p99 %.3f ms (%zu ticks)\n",
+    std::printf("tissue: %lld steps handed over (%.1f Hz of %.0f Hz nominal), %lld skipped hand-overs, tissue time %.3f s\n",
+                static_cast<long long>(tissue.steps_taken), tissue.steps_taken / wall_s, main.Hz() * speed,
+                static_cast<long long>(tissue.skipped_ticks), sim.tissue_state().time_s);
+    std::printf("haptic thread CPU per tick: at tissue ticks mean %.3f ms p99 %.3f ms (%zu ticks); wrench only mean %.3f ms p99 %.3f ms (%zu ticks)\n",
                 mean(tissue_cpu_s) * 1e3, percentile(tissue_cpu_s, 0.99) * 1e3, tissue_cpu_s.size(),
                 mean(wrench_cpu_s) * 1e3, percentile(wrench_cpu_s, 0.99) * 1e3, wrench_cpu_s.size());
     std::printf("peak |F| %.4f N\n", peak_force_N);
