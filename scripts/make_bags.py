@@ -9,12 +9,16 @@
                    about the trocar of render::default_lap_scene (pitch ±0.12 rad, yaw ±0.15 rad,
                    insertion 95 ± 12 mm, rolling), for launch/lap_tracking.launch.
   hysteroscope_survey.bag  6 s for launch/hysteroscopy.launch (data/scenes/hysteroscopy.yaml):
-                   /tessera/scope/pose_cmd at 100 Hz: the 5 mm scope enters from the inner os (tip at
-                   z = 12 mm) to the cavity centre (z = 36 mm), sweeps ±0.25 rad about the cervix
-                   (pivot z = 6 mm), advances until its 2.5 mm tip cap presses 1.5 mm into the fundus
-                   wall (tip z = 64 mm, inner fundus at 65 mm) and withdraws; /tessera/fluid/valve_cmd and
-                   pump_cmd: outflow shut (fill to 100 mmHg), both open at 3 s, pump 80 mmHg at 4 s,
-                   both shut at 5 s.
+                   /tessera/scope/pose_cmd at 100 Hz: the 5 mm scope, its shaft through the open
+                   cervical canal (radius 4 mm, z = 0 to 12 mm), enters from the internal os (tip at
+                   z = 12 mm) to the cavity centre (z = 36 mm), sweeps ±0.18 rad about the canal's
+                   middle (pivot z = 6 mm: the shaft clears the canal wall by 0.36 mm at both ends),
+                   advances until its 2.5 mm tip cap presses 1.5 mm into the fundus wall (tip z = 64 mm,
+                   inner fundus at 65 mm, first touch at tip z = 62.5 mm) and withdraws;
+                   /tessera/fluid/valve_cmd and pump_cmd: outflow shut (fill to 100 mmHg), both open at
+                   3 s, pump 80 mmHg at 4 s, both shut at 5 s.
+  hysteroscope_survey_poses.csv  the same scope poses (t_s from the bag's start, position, quaternion),
+                   read by test/mesh/scope_path_test.cpp, which checks the path clears the wall.
 The motion is smooth (cosine ramps) so that the penalty contact's damping sees bounded velocities.
 """
 import math
@@ -107,7 +111,8 @@ def lap_sweep_motion(t):
             0.095 + 0.012 * math.sin(2 * math.pi * t / 5.0), 0.4 * t)
 
 
-SCOPE_PIVOT_Z_M = 0.006  # in the cervical canal of data/meshes/uterus_cavity.msh
+SCOPE_PIVOT_Z_M = 0.006  # the middle of the cervical canal of data/meshes/uterus_cavity.msh
+SCOPE_SWEEP_RAD = 0.18   # shaft (2.5 mm) to canal wall (4 mm) at the canal's ends: 4 cos - 6 sin - 2.5 = 0.36 mm
 
 
 def scope_pose(t, insertion_m, yaw_rad):
@@ -120,7 +125,7 @@ def scope_pose(t, insertion_m, yaw_rad):
 def scope_survey_motion(t):
     """Insertion [m] and yaw [rad] at time t: enter, sweep, touch the fundus, withdraw."""
     insertion = 0.006 + 0.024 * ramp(t, 0.3, 1.8) + 0.028 * (ramp(t, 3.4, 4.6) - ramp(t, 5.0, 5.8))
-    yaw = 0.25 * math.sin(2 * math.pi * (t - 1.8) / 1.5) if 1.8 <= t <= 3.3 else 0.0
+    yaw = SCOPE_SWEEP_RAD * math.sin(2 * math.pi * (t - 1.8) / 1.5) if 1.8 <= t <= 3.3 else 0.0
     return insertion, yaw
 
 
@@ -128,14 +133,19 @@ def write_hysteroscope_survey(out_dir, t0=1.0):
     from std_msgs.msg import Float64, Float64MultiArray
     commands = [(0.0, "valve_cmd", [1.0, 0.0]), (0.0, "pump_cmd", 13332.0), (3.0, "valve_cmd", [1.0, 1.0]),
                 (4.0, "pump_cmd", 10666.0), (5.0, "valve_cmd", [0.0, 0.0])]
-    with rosbag.Bag(os.path.join(out_dir, "hysteroscope_survey.bag"), "w") as bag:
+    with rosbag.Bag(os.path.join(out_dir, "hysteroscope_survey.bag"), "w") as bag, \
+            open(os.path.join(out_dir, "hysteroscope_survey_poses.csv"), "w") as csv:
+        csv.write("t_s,x_m,y_m,z_m,qw,qx,qy,qz\n")
         for i in range(601):
             t = i / 100.0
             for tc, topic, value in commands:
                 if abs(tc - t) < 1e-9:
                     msg = Float64MultiArray(data=value) if topic == "valve_cmd" else Float64(data=value)
                     bag.write("/tessera/fluid/" + topic, msg, rospy.Time.from_sec(t0 + t))
-            bag.write("/tessera/scope/pose_cmd", scope_pose(t0 + t, *scope_survey_motion(t)), rospy.Time.from_sec(t0 + t))
+            m = scope_pose(t0 + t, *scope_survey_motion(t))
+            bag.write("/tessera/scope/pose_cmd", m, rospy.Time.from_sec(t0 + t))
+            p, q = m.pose.position, m.pose.orientation
+            csv.write("%.2f,%r,%r,%r,%r,%r,%r,%r\n" % (t, p.x, p.y, p.z, q.w, q.x, q.y, q.z))
 
 
 def main(out_dir):

@@ -14,14 +14,14 @@ components:
   tissue:
     type: corotational_fem
     rate: main
-    mesh: ../meshes/uterus_cavity.msh   # 3,168 tets; cervical canal tip at z = 0, fundus at z = 65 mm
+    mesh: ../meshes/uterus_cavity.msh   # 3,312 tets; open cervical canal (r 4 mm) from z = 0 to 12 mm, fundus at z = 65 mm
     young_modulus_Pa: 200000            # myometrium; at 20 kPa the wall inverted under 100 mmHg (P/E = 0.67)
     poisson_ratio: 0.45
     density_kg_m3: 1050
     rayleigh_alpha_1_s: 2.0
     rayleigh_beta_s: 0.005
     gravity_m_s2: [0, 0, 0]
-    fixed_below_z_m: 0.004              # the cervix is held
+    fixed_below_z_m: 0.005              # the cervix is held: the external os and the canal's first 4.4 mm
     integrator: implicit_euler
     solver: cg_lagged                   # lagged CHOLMOD factor as CG preconditioner (solve/linear_solver.hpp)
   tool:
@@ -30,7 +30,7 @@ components:
     frame_id: scope
     radius_m: 0.0025                    # 5 mm hysteroscope
     length_m: 0.1
-    initial_position_m: [0, 0, 0.012]   # tip at the inner os, looking along +z into the cavity
+    initial_position_m: [0, 0, 0.012]   # tip at the internal os, shaft through the canal (1.5 mm clear), looking along +z
   contact:
     type: node_penalty
     rate: haptic

@@ -150,12 +150,14 @@ TEST(MovingWall, FluidInsideTranslatingWallFollowsIt) {
 namespace tessera::fluid {
 namespace {
 
-// The shipped uterus: the cavity surface of the wall mesh, voxelised at 1.5 mm, holds the enclosed
-// volume within the voxel error, and the cavity fills under the pump with the outflow shut.
+// The shipped uterus: the cavity surface of the wall mesh (open through its cervical canal: the inner
+// surface, 552 triangles, and a 22-triangle cap over the 24 rim nodes of the external os), voxelised
+// at 1.5 mm, holds the enclosed volume within the voxel error, and the cavity fills under the pump
+// with the outflow shut.
 TEST(UterusCavity, ShippedMeshVoxelisesAndFills) {
   const mesh::TetMesh wall = mesh::read_tet_mesh(std::string(TESSERA_DATA_DIR) + "/meshes/uterus_cavity.msh");
   const CavitySurface cav = cavity_surface(wall);
-  EXPECT_EQ(cav.mesh.num_triangles(), 528);
+  EXPECT_EQ(cav.mesh.num_triangles(), 552 + 22);
   const double v_surface = mesh::enclosed_volume_m3(cav.mesh);  // outward from the cavity: positive
   ASSERT_GT(v_surface, 0.0);
   Eigen::Vector3d lo = cav.mesh.positions_m.rowwise().minCoeff(), hi = cav.mesh.positions_m.rowwise().maxCoeff();

@@ -40,7 +40,7 @@ TEST(ShippedMeshes, BeamAndBlockDimensions) {
 TEST(ShippedMeshes, UterusAndPolypMatchTheirGenerators) {
   const TetMesh uterus = read_tet_mesh(kDir / "uterus_cavity.msh");
   const TetMesh expected = make_uterus(UterusSpec{});
-  EXPECT_EQ(uterus.num_tets(), 3168);
+  EXPECT_EQ(uterus.num_tets(), 3312);
   // Same nodes to well below the 17-digit print precision (libm may differ in the last bit elsewhere).
   EXPECT_LT((uterus.positions_m - expected.positions_m).cwiseAbs().maxCoeff(), 1e-15);
   EXPECT_EQ(uterus.tets, expected.tets);

@@ -78,14 +78,51 @@ double cavity_volume(const UterusSpec& spec) {
 TEST(Uterus, DefaultMeshMatchesTheScene) {
   const UterusSpec spec;
   const TetMesh m = make_uterus(spec);
-  EXPECT_EQ(m.num_tets(), 3168);  // the paper's organ: 3,198
+  EXPECT_EQ(m.num_tets(), 3312);  // the paper's organ: 3,198
   EXPECT_NO_THROW(validate(m, "uterus"));
   const QualityReport q = quality(m);
-  EXPECT_GT(q.min_dihedral_deg.min, 8.0);
-  EXPECT_NEAR(q.bbox_min_m.z(), -spec.wall_thickness_m, 1e-12);
+  EXPECT_GT(q.min_dihedral_deg.min, 10.0);  // 10.6°
+  EXPECT_NEAR(q.bbox_min_m.z(), 0.0, 1e-15);  // the external os
   EXPECT_NEAR(q.bbox_max_m.z(), spec.cavity_length_m + spec.wall_thickness_m, 1e-12);
   // The widest outer ring: fundus radius + wall, to within the polygon's chord sag.
   EXPECT_NEAR(q.bbox_max_m.x(), spec.fundus_radius_m + spec.wall_thickness_m, 0.02 * q.bbox_max_m.x());
+}
+
+// The cervical canal is an open lumen: the wall's boundary is one closed surface (inner surface, the
+// flat annulus of the external os at z = 0 between r = canal_radius_m and canal_radius_m + wall, outer
+// surface), every node up to the internal os lies at r >= canal_radius_m, and the canal's inner nodes
+// at exactly canal_radius_m.
+TEST(Uterus, CervicalCanalIsAnOpenTube) {
+  const UterusSpec spec;
+  const Surface s = extract_surface(make_uterus(spec));
+  // One component: union–find over the triangles' vertices.
+  std::vector<int> parent(s.mesh.num_vertices());
+  for (std::size_t v = 0; v < parent.size(); ++v) parent[v] = static_cast<int>(v);
+  auto find = [&](int v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (int t = 0; t < s.mesh.num_triangles(); ++t)
+    for (int c = 1; c < 3; ++c) parent[find(s.mesh.triangles(c, t))] = find(s.mesh.triangles(0, t));
+  for (int v = 0; v < s.mesh.num_vertices(); ++v) EXPECT_EQ(find(v), find(0));
+  // Closed (every edge shared by two triangles) and enclosing the wall's volume, not a hole.
+  EXPECT_NEAR(enclosed_volume_m3(s.mesh), quality(make_uterus(spec)).total_volume_m3, 1e-12);
+  int rim_triangles = 0, canal_nodes = 0;
+  for (int t = 0; t < s.mesh.num_triangles(); ++t) {
+    bool at_os = true;
+    for (int a = 0; a < 3; ++a) at_os = at_os && s.mesh.positions_m(2, s.mesh.triangles(a, t)) == 0.0;
+    rim_triangles += at_os;
+  }
+  EXPECT_EQ(rim_triangles, 2 * spec.layers * 4 * spec.cells_across);
+  for (int v = 0; v < s.mesh.num_vertices(); ++v) {
+    const Eigen::Vector3d x = s.mesh.positions_m.col(v);
+    const double r = std::hypot(x.x(), x.y());
+    if (x.z() > spec.canal_length_m) continue;
+    EXPECT_GE(r, spec.canal_radius_m - 1e-12) << "vertex " << v;
+    if (x.z() == 0.0) EXPECT_LE(r, spec.canal_radius_m + spec.wall_thickness_m + 1e-12);
+    canal_nodes += std::abs(r - spec.canal_radius_m) < 1e-12;
+  }
+  EXPECT_EQ(canal_nodes, 3 * 4 * spec.cells_across);  // rings at z = 0, 4.4 and 8.8 mm
 }
 
 // Inner-surface nodes lie on the analytic profile; outer-surface nodes are one wall thickness from it.
@@ -98,7 +135,7 @@ TEST(Uterus, WallIsExactlyOneThicknessFromTheInnerProfile) {
     const Eigen::Vector3d p = shape.inner_wall(i / 40000.0, 0).position_m;
     profile.emplace_back(p.x(), p.z());
   }
-  int inner = 0, outer = 0;
+  int inner = 0, outer = 0, rim = 0;
   for (int v = 0; v < s.mesh.num_vertices(); ++v) {
     const Eigen::Vector3d x = s.mesh.positions_m.col(v);
     const Eigen::Vector2d rz(std::hypot(x.x(), x.y()), x.z());
@@ -106,25 +143,30 @@ TEST(Uterus, WallIsExactlyOneThicknessFromTheInnerProfile) {
     for (const auto& p : profile) d = std::min(d, (p - rz).norm());
     if (d < 1e-5) {
       ++inner;
+    } else if (x.z() == 0.0 && std::abs(d - spec.wall_thickness_m) > 1e-6) {
+      ++rim;  // a layer node on the external os' annulus
+      EXPECT_NEAR(d, spec.wall_thickness_m / spec.layers, 1e-12) << "vertex " << v;
     } else {
       ++outer;
       EXPECT_NEAR(d, spec.wall_thickness_m, 2e-6) << "vertex " << v;
     }
   }
-  EXPECT_EQ(inner, s.mesh.num_vertices() / 2);
-  EXPECT_EQ(outer, s.mesh.num_vertices() / 2);
+  EXPECT_EQ(rim, (spec.layers - 1) * 4 * spec.cells_across);
+  EXPECT_EQ(inner, (s.mesh.num_vertices() - rim) / 2);
+  EXPECT_EQ(outer, (s.mesh.num_vertices() - rim) / 2);
 }
 
-// The cavity (inner surface, wound into the cavity) converges as h² to the volume of revolution.
+// The cavity (inner surface, wound into the cavity, closed by a flat cap over the external os)
+// converges as h² to the volume of revolution.
 TEST(Uterus, CavityVolumeConvergesToVolumeOfRevolution) {
   UterusSpec spec;
   const UterusProfile profile(spec);
   const double exact = cavity_volume(spec);
-  EXPECT_NEAR(exact, 31.0e-6, 0.1e-6);  // 31 mL
+  EXPECT_NEAR(exact, 31.2e-6, 0.1e-6);  // 31.2 mL, 0.6 mL of it the canal
   std::vector<double> error;
   for (int scale : {1, 2}) {
     spec.cells_across = 6 * scale;
-    spec.cells_along = 8 * scale;
+    spec.cells_along = 10 * scale;
     const Surface s = extract_surface(make_uterus(spec));
     // The inner component: triangles whose three vertices lie on the analytic inner profile.
     TriMesh inner = s.mesh;
@@ -140,10 +182,16 @@ TEST(Uterus, CavityVolumeConvergesToVolumeOfRevolution) {
       if (on_inner) inner.triangles.col(kept++) = s.mesh.triangles.col(f);
     }
     inner.triangles.conservativeResize(3, kept);
-    EXPECT_EQ(kept, s.mesh.num_triangles() / 2);
-    error.push_back(std::abs(-enclosed_volume_m3(inner) - exact) / exact);
+    EXPECT_EQ(kept, 2 * (spec.cells_across * spec.cells_across + 4 * spec.cells_across * spec.cells_along));
+    // Divergence theorem about the origin, which lies in the plane of the cap (z = 0): the cap's
+    // triangles add x0 · (x1 × x2) = 0, so the open inner surface's sum is the capped volume.
+    double v = 0;
+    for (int f = 0; f < kept; ++f)
+      v += inner.positions_m.col(inner.triangles(0, f))
+               .dot(inner.positions_m.col(inner.triangles(1, f)).cross(inner.positions_m.col(inner.triangles(2, f)))) / 6;
+    error.push_back(std::abs(-v - exact) / exact);
   }
-  EXPECT_LT(error[0], 0.03);  // 2.8 % at the default 3,168 tets
+  EXPECT_LT(error[0], 0.045);  // 4.4 % at the default 3,312 tets (1.1 % and 0.28 % at 2× and 4× the cells)
   EXPECT_NEAR(error[0] / error[1], 4.0, 0.3);
 }
 
@@ -151,12 +199,17 @@ TEST(Uterus, InnerWallPointAndNormal) {
   const UterusSpec spec;
   const UterusProfile profile(spec);
   const WallPoint bottom = profile.inner_wall(0, 0), top = profile.inner_wall(1, 0);
-  EXPECT_NEAR(bottom.position_m.norm(), 0, 1e-15);
-  EXPECT_TRUE(bottom.normal.isApprox(Eigen::Vector3d::UnitZ(), 1e-9));
+  EXPECT_TRUE(bottom.position_m.isApprox(Eigen::Vector3d(spec.canal_radius_m, 0, 0), 1e-15));  // external os
+  EXPECT_TRUE(bottom.normal.isApprox(-Eigen::Vector3d::UnitX(), 1e-15));                       // towards the axis
   EXPECT_TRUE(top.position_m.isApprox(Eigen::Vector3d(0, 0, spec.cavity_length_m), 1e-12));
   EXPECT_TRUE(top.normal.isApprox(-Eigen::Vector3d::UnitZ(), 1e-9));
-  // Top of the canal: radius canal_radius_m; widest ring: fundus_radius_m, normal pointing at the axis.
-  EXPECT_NEAR(profile.inner_wall(spec.canal_length_m / spec.cavity_length_m, 0).position_m.x(), spec.canal_radius_m, 1e-12);
+  // The canal: radius canal_radius_m; at the internal os the fillet's middle, r_c + s a / 4 with the
+  // body's slope s = w_c cot α_c there and a = wall s; widest ring: fundus_radius_m, normal pointing at
+  // the axis.
+  const double u_c = spec.canal_length_m / spec.cavity_length_m, alpha_c = std::acos(1 - 2 * u_c);
+  const double slope = spec.canal_radius_m / (spec.cavity_length_m * std::sqrt(u_c * (1 - u_c))) / std::tan(alpha_c);
+  EXPECT_EQ(profile.inner_wall(0.5 * u_c, 0).position_m.x(), spec.canal_radius_m);
+  EXPECT_NEAR(profile.inner_wall(u_c, 0).position_m.x(), spec.canal_radius_m + slope * slope * spec.wall_thickness_m / 4, 1e-12);
   double widest = 0, u_widest = 0;
   for (int i = 0; i <= 1000; ++i) {
     const double r = profile.inner_wall(i / 1000.0, 0).position_m.x();

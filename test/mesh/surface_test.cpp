@@ -100,14 +100,16 @@ TEST(Surface, EllipsoidShellHasTwoSpheresEnclosingTheTissueVolume) {
   EXPECT_NEAR(enclosed_volume_m3(s.mesh), quality(m).total_volume_m3, 1e-16);
 }
 
-TEST(Surface, UterusInnerAndOuterSurfacesAreClosed) {
+// The uterus opens through its cervical canal: inner surface, the external os' annulus and outer
+// surface form one closed sphere-like surface.
+TEST(Surface, UterusWallSurfaceIsClosed) {
   const TetMesh m = make_uterus(UterusSpec{});
   const Surface s = extract_surface(m);
   const Topology t = topology(s.mesh);
   EXPECT_TRUE(t.closed_and_consistent);
-  EXPECT_EQ(t.components, 2);
-  EXPECT_EQ(t.euler(), 4);
-  EXPECT_EQ(t.faces, 1056);
+  EXPECT_EQ(t.components, 1);
+  EXPECT_EQ(t.euler(), 2);
+  EXPECT_EQ(t.faces, 1200);
   EXPECT_NEAR(enclosed_volume_m3(s.mesh), quality(m).total_volume_m3, 1e-16);
 }
 

@@ -3,6 +3,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <set>
+#include <tuple>
 
 #include "tessera/common/error.hpp"
 #include "tessera/mesh/surface.hpp"
@@ -96,10 +99,67 @@ CellMask voxelize_surface(const Grid& grid, const Eigen::Matrix3Xd& positions_m,
   return mask;
 }
 
+namespace {
+
+// Boundary patches of a surface: triangles joined across edges whose two faces' normals differ by
+// less than 60°, so an open wall's inner surface, its rim and its outer surface fall apart at the
+// rim's sharp edges (90° for the uterus' flat external os). Returns each triangle's patch index.
+std::vector<int> smooth_patches(const mesh::TriMesh& s) {
+  std::map<std::pair<int, int>, std::vector<int>> faces_of_edge;
+  for (int t = 0; t < s.num_triangles(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int a = s.triangles(c, t), b = s.triangles((c + 1) % 3, t);
+      faces_of_edge[{std::min(a, b), std::max(a, b)}].push_back(t);
+    }
+  auto normal = [&](int t) {
+    const Eigen::Vector3d a = s.positions_m.col(s.triangles(0, t));
+    return Eigen::Vector3d((s.positions_m.col(s.triangles(1, t)) - a).cross(s.positions_m.col(s.triangles(2, t)) - a).normalized());
+  };
+  std::vector<int> patch(static_cast<size_t>(s.num_triangles()), -1);
+  int patches = 0;
+  for (int seed = 0; seed < s.num_triangles(); ++seed) {
+    if (patch[seed] >= 0) continue;
+    std::vector<int> stack{seed};
+    patch[seed] = patches;
+    while (!stack.empty()) {
+      const int t = stack.back();
+      stack.pop_back();
+      for (int c = 0; c < 3; ++c) {
+        const int a = s.triangles(c, t), b = s.triangles((c + 1) % 3, t);
+        for (int u : faces_of_edge[{std::min(a, b), std::max(a, b)}])
+          if (patch[u] < 0 && normal(t).dot(normal(u)) > 0.5) patch[u] = patches, stack.push_back(u);
+      }
+    }
+    ++patches;
+  }
+  return patch;
+}
+
+// Closes every boundary loop of `triangles` (wound like the surface they come from) by a fan from the
+// loop's first vertex, wound so that the closed surface keeps one orientation. Planar convex loops
+// (the external os: a circle) give a flat cap.
+void cap_loops(std::vector<Eigen::Vector3i>& triangles) {
+  std::set<std::pair<int, int>> half_edges;
+  for (const auto& t : triangles)
+    for (int c = 0; c < 3; ++c) half_edges.insert({t[c], t[(c + 1) % 3]});
+  std::map<int, int> next;  // boundary half-edge a → b (its twin b → a is missing)
+  for (const auto& [a, b] : half_edges)
+    if (!half_edges.count({b, a})) next[a] = b;
+  while (!next.empty()) {
+    std::vector<int> loop{next.begin()->first};
+    for (int v = next.begin()->second; v != loop.front(); v = next.at(v)) loop.push_back(v);
+    for (int v : loop) next.erase(v);
+    for (size_t i = 1; i + 1 < loop.size(); ++i) triangles.emplace_back(loop[0], loop[i + 1], loop[i]);
+  }
+}
+
+}  // namespace
+
 CavitySurface cavity_surface(const mesh::TetMesh& wall) {
   const mesh::Surface surf = mesh::extract_surface(wall);
   const mesh::TriMesh& all = surf.mesh;
-  // Connected components of the boundary (union–find over the triangles' vertices).
+  // Candidate parts of the boundary: its connected components (union–find over the triangles'
+  // vertices); the cavity of a closed wall is one of them.
   std::vector<int> parent(all.num_vertices());
   for (size_t v = 0; v < parent.size(); ++v) parent[v] = static_cast<int>(v);
   auto find = [&](int v) {
@@ -108,26 +168,49 @@ CavitySurface cavity_surface(const mesh::TetMesh& wall) {
   };
   for (int t = 0; t < all.num_triangles(); ++t)
     for (int c = 1; c < 3; ++c) parent[find(all.triangles(c, t))] = find(all.triangles(0, t));
-  // Signed volume per component, V = Σ x0·(x1 × x2)/6 with the tissue-outward winding: a cavity
-  // (a hole in the tissue) has V < 0.
-  std::vector<double> volume(parent.size(), 0.0);
-  for (int t = 0; t < all.num_triangles(); ++t) {
-    const Eigen::Vector3d a = all.positions_m.col(all.triangles(0, t)), b = all.positions_m.col(all.triangles(1, t)),
-                          c = all.positions_m.col(all.triangles(2, t));
-    volume[find(all.triangles(0, t))] += a.dot(b.cross(c)) / 6.0;
+  std::vector<int> part(static_cast<size_t>(all.num_triangles()));
+  for (int t = 0; t < all.num_triangles(); ++t) part[t] = find(all.triangles(0, t));
+  // Each part's triangles with its open loops capped (none for a component). Signed volume
+  // V = Σ x0·(x1 × x2)/6 with the tissue-outward winding: a cavity (a hole in the tissue) has V < 0.
+  auto capped = [&](int p) {
+    std::vector<Eigen::Vector3i> tris;
+    for (int t = 0; t < all.num_triangles(); ++t)
+      if (part[t] == p) tris.emplace_back(all.triangles.col(t));
+    cap_loops(tris);
+    return tris;
+  };
+  auto volume = [&](const std::vector<Eigen::Vector3i>& tris) {
+    double v = 0.0;
+    for (const auto& t : tris) v += all.positions_m.col(t[0]).dot(all.positions_m.col(t[1]).cross(all.positions_m.col(t[2]))) / 6.0;
+    return v;
+  };
+  auto most_negative = [&]() {
+    int best = -1;
+    double best_volume = 0.0;
+    for (int p : std::set<int>(part.begin(), part.end())) {
+      const double v = volume(capped(p));
+      if (v < best_volume) best = p, best_volume = v;
+    }
+    return std::make_pair(best, best_volume);
+  };
+  auto [best, best_volume] = most_negative();
+  // A wall open through a canal (the uterus with its cervical canal) has one boundary component; its
+  // cavity is the smooth patch that, closed across the opening, encloses no tissue. The cap is where
+  // the scope's sheath seals the canal; it is part of the fluid's wall.
+  const double bbox_volume = (all.positions_m.rowwise().maxCoeff() - all.positions_m.rowwise().minCoeff()).prod();
+  if (best < 0 || best_volume > -1e-9 * bbox_volume) {
+    part = smooth_patches(all);
+    std::tie(best, best_volume) = most_negative();
   }
-  int best = -1;
-  for (size_t r = 0; r < volume.size(); ++r)
-    if (volume[r] < 0.0 && (best < 0 || volume[r] < volume[best])) best = static_cast<int>(r);
-  if (best < 0) throw Error("the wall mesh encloses no cavity (every boundary component bounds tissue)", {"", 0, "wall", -1});
+  if (best < 0 || best_volume > -1e-9 * bbox_volume)
+    throw Error("the wall mesh encloses no cavity (every boundary part bounds tissue)", {"", 0, "wall", -1});
   CavitySurface out;
   std::vector<int> local(parent.size(), -1);
   std::vector<Eigen::Vector3i> tris;
-  for (int t = 0; t < all.num_triangles(); ++t) {
-    if (find(all.triangles(0, t)) != best) continue;
+  for (const Eigen::Vector3i& t : capped(best)) {
     Eigen::Vector3i tri;
     for (int c = 0; c < 3; ++c) {
-      const int v = all.triangles(c, t);
+      const int v = t[c];
       if (local[v] < 0) {
         local[v] = static_cast<int>(out.nodes.size());
         out.nodes.push_back(surf.nodes[v]);

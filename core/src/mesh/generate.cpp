@@ -100,9 +100,11 @@ Eigen::Vector3d cube_to_sphere(const Eigen::Vector3d& q) {
   return q.unaryExpr([](double v) { return std::tan(0.25 * kPi * v); }).normalized();
 }
 
-// A point of a layered shell: unit direction (from the box surface through the equal-angle map) and
-// wall coordinate t (0 = inner surface, 1 = outer).
+// A point of a layered shell: its box-surface grid node (0 ≤ grid[a] ≤ cells along axis a), unit
+// direction (from the box surface through the equal-angle map) and wall coordinate t (0 = inner
+// surface, 1 = outer).
 struct ShellNode {
+  std::array<int, 3> grid;
   Eigen::Vector3d direction;
   double t;
 };
@@ -126,12 +128,14 @@ void split_prism(std::array<int, 6> v, std::vector<std::array<int, 4>>& out) {
   out.push_back({p[0], p[4], p[5], p[3]});
 }
 
-// Closed shell of `layers` prism layers over the boundary of an nx × ny × nz box: the box surface grid
-// (its quads cut along the diagonal that is shorter on the sphere) is mapped to the unit sphere by the
+// Shell of `layers` prism layers over the boundary of an nx × ny × nz box: the box surface grid (its
+// quads cut along the diagonal that is shorter on the sphere) is mapped to the unit sphere by the
 // equal-angle map, repeated at t = ℓ / layers, each triangle × layer prism split into 3 tets. Inner and
-// outer surfaces share the same triangulation. Tet orientation is fixed on the reference shell
-// |x| = 1 + t; `place` maps (direction, t) to space and must keep it (checked by validate()).
-TetMesh layered_shell(const std::string& generator, int nx, int ny, int nz, int layers,
+// outer surfaces share the same triangulation. With open_bottom the box's −z face is left out: the
+// shell is a thick cup whose rim (the ring of the bottom face's edges × layers) joins its inner and
+// outer surfaces. Tet orientation is fixed on the reference shell |x| = 1 + t; `place` maps a node to
+// space and must keep it (checked by validate()).
+TetMesh layered_shell(const std::string& generator, int nx, int ny, int nz, int layers, bool open_bottom,
                       const std::function<Eigen::Vector3d(const ShellNode&)>& place) {
   if (layers < 1) bad(generator, "layers", "must be >= 1");
   for (int n : {nx, ny, nz})
@@ -140,18 +144,21 @@ TetMesh layered_shell(const std::string& generator, int nx, int ny, int nz, int 
   auto full = [&](const std::array<int, 3>& g) { return g[0] + (nx + 1) * (g[1] + (ny + 1) * g[2]); };
   std::vector<int> surface_index(static_cast<std::size_t>((nx + 1) * (ny + 1) * (nz + 1)), -1);
   std::vector<Eigen::Vector3d> directions;
+  std::vector<std::array<int, 3>> grid_nodes;
   std::vector<std::array<int, 3>> triangles;
   auto node = [&](const std::array<int, 3>& g) {
     int& index = surface_index[static_cast<std::size_t>(full(g))];
     if (index < 0) {
       index = static_cast<int>(directions.size());
       directions.push_back(cube_to_sphere(Eigen::Vector3d(2.0 * g[0] / nx - 1, 2.0 * g[1] / ny - 1, 2.0 * g[2] / nz - 1)));
+      grid_nodes.push_back(g);
     }
     return index;
   };
   for (int a = 0; a < 3; ++a) {
     const int b = (a + 1) % 3, c = (a + 2) % 3;
-    for (int side : {0, size[static_cast<std::size_t>(a)]})
+    for (int side : {0, size[static_cast<std::size_t>(a)]}) {
+      if (open_bottom && a == 2 && side == 0) continue;
       for (int u = 0; u < size[static_cast<std::size_t>(b)]; ++u)
         for (int w = 0; w < size[static_cast<std::size_t>(c)]; ++w) {
           std::array<int, 4> q;
@@ -172,6 +179,7 @@ TetMesh layered_shell(const std::string& generator, int nx, int ny, int nz, int 
             triangles.push_back({q[1], q[2], q[3]});
           }
         }
+    }
   }
   const int surface_nodes = static_cast<int>(directions.size());
   std::vector<std::array<int, 4>> tets;
@@ -188,7 +196,7 @@ TetMesh layered_shell(const std::string& generator, int nx, int ny, int nz, int 
       const double t = static_cast<double>(l) / layers;
       const Eigen::Vector3d& d = directions[static_cast<std::size_t>(s)];
       reference.col(l * surface_nodes + s) = (1 + t) * d;
-      m.positions_m.col(l * surface_nodes + s) = place({d, t});
+      m.positions_m.col(l * surface_nodes + s) = place({grid_nodes[static_cast<std::size_t>(s)], d, t});
     }
   m.tets.resize(4, static_cast<Eigen::Index>(tets.size()));
   for (std::size_t e = 0; e < tets.size(); ++e) {
@@ -248,7 +256,7 @@ TetMesh make_box(const Eigen::Vector3d& origin_m, const Eigen::Vector3d& size_m,
 }
 
 UterusProfile::UterusProfile(const UterusSpec& s)
-    : length_(s.cavity_length_m), u_canal_(s.canal_length_m / s.cavity_length_m) {
+    : length_(s.cavity_length_m), u_canal_(s.canal_length_m / s.cavity_length_m), canal_radius_(s.canal_radius_m) {
   const std::string g = "make_uterus";
   if (!(s.cavity_length_m > 0)) bad(g, "cavity_length_m", "must be positive");
   if (!(s.canal_radius_m > 0)) bad(g, "canal_radius_m", "must be positive");
@@ -264,23 +272,45 @@ UterusProfile::UterusProfile(const UterusSpec& s)
     (max_radius(mid) < s.fundus_radius_m ? lo : hi) = mid;
   }
   w_fundus_ = 0.5 * (lo + hi);
+  // The body leaves the canal's tube at slope s = dr/dz = w_c cot α_c (w' = 0 there). Within a of the
+  // internal os the corner is filleted: r = r_c + s (z − z_c + a)²/(4a) (+ the body's rise above its
+  // tangent for z > z_c), C¹ with radius of curvature 2a/s; a = wall_thickness_m s makes that twice the
+  // wall, so the offset outer surface cannot fold over (at the sharp 7° corner it did, for rings
+  // finer than ~1 mm). The tube is exact below z_c − a (1.2 mm by default).
+  const double alpha_canal = std::acos(1 - 2 * u_canal_);
+  os_slope_ = w_canal_ * std::cos(alpha_canal) / std::sin(alpha_canal);
+  os_fillet_ = s.wall_thickness_m * os_slope_ / length_;
+  if (!(os_fillet_ < u_canal_)) bad(g, "wall_thickness_m", "too thick for the internal os' fillet within the canal");
 }
 
 Eigen::Vector2d UterusProfile::inner(double alpha) const { return at(alpha, w_fundus_); }
 
 Eigen::Vector2d UterusProfile::outward_normal(double alpha) const {
-  // Central difference of the profile: α ↦ (r, z) is smooth and odd/even about both poles, so the
-  // difference stays exact in direction there (normal = ∓z).
   constexpr double h = 1e-6;
+  const double u = 0.5 * (1 - std::cos(alpha));
+  if (u < 0.5) {
+    // Normal (1, −dr/dz) from a difference in z: α ↦ z is stationary at α = 0 (the external os).
+    auto r = [&](double v) { return inner(std::acos(1 - 2 * v)).x(); };
+    const double lo = std::max(0.0, u - 0.1 * h), hi = u + 0.1 * h;
+    return Eigen::Vector2d(1, -(r(hi) - r(lo)) / (length_ * (hi - lo))).normalized();
+  }
+  // Central difference in α: α ↦ (r, z) is smooth and even about the fundus pole, so the difference
+  // stays exact in direction there (normal = +z).
   const Eigen::Vector2d d = inner(alpha + h) - inner(alpha - h);
   return Eigen::Vector2d(d.y(), -d.x()).normalized();
 }
 
 Eigen::Vector2d UterusProfile::at(double alpha, double w_fundus) const {
   const double u = 0.5 * (1 - std::cos(alpha));
+  if (u <= u_canal_ - os_fillet_) return {canal_radius_, length_ * u};  // the open canal's tube
   const double x = std::clamp((u - u_canal_) / (kUFundus - u_canal_), 0.0, 1.0);
   const double w = w_canal_ + (w_fundus - w_canal_) * x * x * (3 - 2 * x);
-  return {0.5 * length_ * std::sin(alpha) * w, length_ * u};
+  const double body = 0.5 * length_ * std::sin(alpha) * w;
+  if (u >= u_canal_ + os_fillet_) return {body, length_ * u};
+  // The internal os' fillet (see the constructor), lengths in height fractions × L.
+  const double fillet = canal_radius_ + os_slope_ * length_ * (u - u_canal_ + os_fillet_) * (u - u_canal_ + os_fillet_) / (4 * os_fillet_);
+  const double rise = u > u_canal_ ? body - (canal_radius_ + os_slope_ * length_ * (u - u_canal_)) : 0.0;
+  return {fillet + rise, length_ * u};
 }
 
 double UterusProfile::max_radius(double w_fundus) const {
@@ -305,7 +335,7 @@ TetMesh make_beam(double length_m, double width_m, double height_m, int nx, int 
 TetMesh make_ellipsoid_shell(const EllipsoidShellSpec& s) {
   if (!(s.inner_radii_m.array() > 0).all() || !(s.outer_radii_m.array() > s.inner_radii_m.array()).all())
     bad("make_ellipsoid_shell", "outer_radii_m", "need 0 < inner_radii_m < outer_radii_m on every axis");
-  return layered_shell("make_ellipsoid_shell", s.cells, s.cells, s.cells, s.layers, [&](const ShellNode& n) {
+  return layered_shell("make_ellipsoid_shell", s.cells, s.cells, s.cells, s.layers, false, [&](const ShellNode& n) {
     const Eigen::Vector3d radii = s.inner_radii_m + n.t * (s.outer_radii_m - s.inner_radii_m);
     return Eigen::Vector3d(s.center_m + radii.cwiseProduct(n.direction));
   });
@@ -313,9 +343,35 @@ TetMesh make_ellipsoid_shell(const EllipsoidShellSpec& s) {
 
 TetMesh make_uterus(const UterusSpec& s) {
   const UterusProfile profile(s);
-  return layered_shell("make_uterus", s.cells_across, s.cells_across, s.cells_along, s.layers, [&](const ShellNode& n) {
-    const double alpha = kPi - std::acos(std::clamp(n.direction.z(), -1.0, 1.0));
-    const Eigen::Vector2d rz = profile.inner(alpha) + n.t * s.wall_thickness_m * profile.outward_normal(alpha);
+  const int nx = s.cells_across, nz = s.cells_along;
+  if (nx < 2) bad("make_uterus", "cells_across", "must be >= 2");
+  if (nz < 1) bad("make_uterus", "cells_along", "must be >= 1");
+  // Rings of the meridian from the external os (0) to the fundus pole (2 nz + nx): side-face row g_z is
+  // ring 2 g_z, a top-face node at L∞ distance m (in half cells) from the face centre is ring
+  // 2 nz + nx − m. Ring i sits where the arc length along the inner profile, weighted by
+  // 1 / (r + wall_thickness_m), is the fraction i / (2 nz + nx) of its total: rings crowd where the
+  // wall's mid-surface circumference is small (the canal), so the canal's elements are not long
+  // needles against their 1 mm circumferential size.
+  constexpr int kSamples = 4096;
+  std::vector<double> alpha(kSamples + 1), arc(kSamples + 1, 0.0);
+  Eigen::Vector2d previous = profile.inner(0);
+  for (int i = 0; i <= kSamples; ++i) {
+    alpha[i] = kPi * i / kSamples;
+    const Eigen::Vector2d p = profile.inner(alpha[i]);
+    if (i > 0) arc[i] = arc[i - 1] + (p - previous).norm() / (0.5 * (p.x() + previous.x()) + s.wall_thickness_m);
+    previous = p;
+  }
+  const int rings = 2 * nz + nx;
+  auto ring_alpha = [&](int ring) {
+    const double target = arc.back() * ring / rings;
+    const std::size_t i = std::clamp<std::size_t>(std::lower_bound(arc.begin(), arc.end(), target) - arc.begin(), 1, kSamples);
+    return alpha[i - 1] + (alpha[i] - alpha[i - 1]) * (target - arc[i - 1]) / (arc[i] - arc[i - 1]);
+  };
+  return layered_shell("make_uterus", nx, nx, nz, s.layers, true, [&](const ShellNode& n) {
+    const int ring = n.grid[2] < nz ? 2 * n.grid[2]
+                                    : 2 * nz + nx - std::max(std::abs(2 * n.grid[0] - nx), std::abs(2 * n.grid[1] - nx));
+    const double a = ring == 0 ? 0.0 : ring == rings ? kPi : ring_alpha(ring);
+    const Eigen::Vector2d rz = profile.inner(a) + n.t * s.wall_thickness_m * profile.outward_normal(a);
     const Eigen::Vector2d c = azimuth(n.direction);
     return Eigen::Vector3d(rz.x() * c.x(), rz.x() * c.y(), rz.y());
   });

@@ -25,9 +25,12 @@ using CellMask = std::vector<std::uint8_t>;
 CellMask voxelize_surface(const Grid& grid, const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles);
 CellMask voxelize_surface(const Grid& grid, const mesh::TriMesh& surface);
 
-// The cavity of a wall mesh (the uterus: a tet shell around a closed cavity): the boundary component
-// of the tet mesh that encloses no tissue, re-wound so that its normals point out of the cavity (into
-// the wall), as set_wall() and wall_forces_N() expect. nodes[i] is the tet-mesh node of surface
+// The cavity of a wall mesh: for a closed wall the boundary component of the tet mesh that encloses
+// no tissue; for a wall open through a canal (the uterus with its open cervical canal) the smooth
+// boundary patch (split at edges sharper than 60°) that, with its opening capped by a flat fan of
+// triangles over the opening's rim nodes (where the scope's sheath seals the canal), encloses no
+// tissue. Re-wound so that its normals point out of the cavity (into the wall), as set_wall() and
+// wall_forces_N() expect. nodes[i] is the tet-mesh node of surface
 // vertex i, so the wall's node velocities can be gathered for the moving boundary. Throws
 // tessera::Error when the mesh has no enclosed cavity.
 struct CavitySurface {

@@ -32,7 +32,8 @@ TetMesh make_beam(double length_m, double width_m, double height_m, int nx, int 
 // map d = normalize(tan(π/4 q)), q ∈ [−1, 1]³ on the box surface; copies at wall coordinate
 // t = ℓ / layers (0 = inner surface, 1 = outer) bound prism layers, each prism cut into 3 tets by the
 // smallest-index rule (Dompierre et al., IMR 1999), which keeps neighbouring prisms conforming. Inner
-// and outer surfaces have the same triangulation. Tets: 6 · layers · 2 (nx·ny + ny·nz + nx·nz).
+// and outer surfaces have the same triangulation. Tets: 6 · layers · 2 (nx·ny + ny·nz + nx·nz) for the
+// closed shell, 6 · layers · (nx·ny + 2 ny·nz + 2 nx·nz) for the uterus (no −z face).
 
 // Closed thick wall between the concentric, axis-aligned ellipsoids with semi-axes inner_radii_m and
 // outer_radii_m (outer > inner on every axis): node = center + diag(inner + t (outer − inner)) d.
@@ -46,16 +47,25 @@ struct EllipsoidShellSpec {
 TetMesh make_ellipsoid_shell(const EllipsoidShellSpec& spec);
 
 // Uterine wall (scene "organ", 3,198 tets in the hysteroscopy framework paper's full-system test)
-// around a closed, pear-shaped cavity (surface of revolution about +z). The inner
-// profile, for α ∈ [0, π] with u = (1 − cos α)/2, is
-//   z(α) = L u,   r(α) = (L/2) sin α · w(u),   w(u) = w_c + (w_f − w_c) S((u − u_c)/(u_f − u_c)),
-// S the cubic smoothstep, u_c = canal_length_m / L, u_f = 0.75: a narrow cervical canal from the
-// closed canal tip (z = 0) widening through the isthmus to the rounded fundus (z = L). w_c gives
-// r = canal_radius_m at the top of the canal, w_f makes the largest radius fundus_radius_m. The outer
-// surface is the inner one offset by wall_thickness_m along the profile normal (so the wall is exactly
-// that thick everywhere). Sphere direction d maps to α = π − acos(d_z) and azimuth φ = atan2(d_y, d_x).
-// Defaults give 3,168 tets (1,056 surface triangles, min dihedral 8.6°): cavity 65 mm long, 38 mm
-// wide at the fundus, 8 mm wide canal, 9 mm wall; outer size 56 × 56 × 83 mm.
+// around a pear-shaped cavity (surface of revolution about +z) that opens through the cervical canal.
+// The inner profile, for α ∈ [0, π] with u = (1 − cos α)/2, is z(α) = L u and
+//   r = canal_radius_m                        for z ≤ z_c − a (the canal, an open tube),
+//   r = r_b(α) = (L/2) sin α · w(u)           for z ≥ z_c + a,  w(u) = w_c + (w_f − w_c) S((u − u_c)/(u_f − u_c)),
+// S the cubic smoothstep, u_c = canal_length_m / L, z_c = L u_c, u_f = 0.75: a straight cervical
+// canal from the external os (z = 0, open) to the internal os (z_c), widening through the isthmus to
+// the rounded fundus (z = L). w_c makes r_b = canal_radius_m at the internal os, where the body
+// leaves the tube at slope s = w_c cot α_c (0.13 by default); between, a fillet
+// r = canal_radius_m + s (z − z_c + a)²/(4a) (plus the body's rise above its tangent for z > z_c)
+// keeps the profile C¹ with radius of curvature 2a/s, and a = wall_thickness_m s (1.2 mm) makes that
+// twice the wall. w_f makes the largest radius fundus_radius_m. The
+// outer surface is the inner one offset by wall_thickness_m along the profile normal (so the wall is
+// exactly that thick everywhere); a flat annulus at z = 0 (the external os) joins the two. The shell
+// is the layered shell below without the box's −z face; its side-face rows and top-face rings are
+// placed along the profile by arc length weighted by 1 / (r + wall_thickness_m), azimuth
+// φ = atan2(d_y, d_x) of the sphere direction d. A hysteroscope of radius < canal_radius_m on the
+// axis touches no tissue until it reaches the fundus.
+// Defaults give 3,312 tets (1,200 surface triangles, min dihedral 10.6°): cavity 65 mm long, 38 mm
+// wide at the fundus, canal 8 mm wide and 12 mm long, 9 mm wall; outer size 55 × 55 × 74 mm.
 struct UterusSpec {
   double cavity_length_m = 0.065;
   double fundus_radius_m = 0.019;
@@ -63,7 +73,7 @@ struct UterusSpec {
   double canal_length_m = 0.012;
   double wall_thickness_m = 0.009;
   int cells_across = 6;  // box-surface cells along x and y
-  int cells_along = 8;   // box-surface cells along z
+  int cells_along = 10;  // box-surface cells along z
   int layers = 2;
 };
 TetMesh make_uterus(const UterusSpec& spec);
@@ -88,7 +98,7 @@ class UterusProfile {
  private:
   Eigen::Vector2d at(double alpha, double w_fundus) const;
   double max_radius(double w_fundus) const;
-  double length_, u_canal_, w_canal_ = 0, w_fundus_ = 0;
+  double length_, u_canal_, canal_radius_, w_canal_ = 0, w_fundus_ = 0, os_slope_ = 0, os_fillet_ = 0;
 };
 
 // Sessile polyp: a solid half-ellipsoid with a flat circular base of radius base_radius_m centred at
