@@ -14,6 +14,8 @@
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tessera/common/error.hpp"
 
@@ -67,7 +69,7 @@ void main() {
   float attenuation = (reference_distance_m / d) * (reference_distance_m / d);
   vec3 r = reflect(-l, n);
   vec3 lit = a * max(dot(n, l), 0.0) + vec3(specular * pow(max(dot(r, l), 0.0), shininess));
-  color = vec4(clamp(a * ambient + spot * attenuation * lit, 0.0, 1.0), 1.0);
+  color = vec4(max(a * ambient + spot * attenuation * lit, 0.0), 1.0);  // radiance, exposed on the CPU
   depth_m = position_camera.z;
   instance = instance_id;
 }
@@ -127,6 +129,8 @@ struct Renderer::Impl {
   Lighting lighting;
   SensorModel sensor;
   cv::RNG rng{1};
+  Exposure exposure;
+  double gain = 1;  // the exposure of the last frame
   double near_m = 0.002, far_m = 5.0;
   OSMesaContext context = nullptr;
   std::vector<std::uint8_t> dummy_buffer = std::vector<std::uint8_t>(4 * 4 * 4);
@@ -184,7 +188,7 @@ struct Renderer::Impl {
       glRenderbufferStorage(GL_RENDERBUFFER, format, canvas_w, canvas_h);
       glFramebufferRenderbuffer(GL_FRAMEBUFFER, point, GL_RENDERBUFFER, rb);
     };
-    attach(color_rb, GL_RGBA8, GL_COLOR_ATTACHMENT0);
+    attach(color_rb, GL_RGBA32F, GL_COLOR_ATTACHMENT0);
     attach(zbuf_rb, GL_R32F, GL_COLOR_ATTACHMENT1);
     attach(id_rb, GL_R32UI, GL_COLOR_ATTACHMENT2);
     attach(depth_rb, GL_DEPTH_COMPONENT24, GL_DEPTH_ATTACHMENT);
@@ -272,6 +276,17 @@ void Renderer::set_sensor(const SensorModel& sensor) {
     fail("noise SD must be finite and >= 0", "sensor.noise_sd_levels");
   impl_->sensor = sensor;
   impl_->rng = cv::RNG(sensor.seed);
+}
+
+void Renderer::set_exposure(const Exposure& e) {
+  if (!(e.gain > 0 && std::isfinite(e.gain))) fail("gain must be finite and > 0", "exposure.gain");
+  if (!(e.gamma > 0 && std::isfinite(e.gamma))) fail("gamma must be finite and > 0", "exposure.gamma");
+  for (const auto& [value, name] : {std::pair{e.percentile, "percentile"}, {e.target, "target"}, {e.rise_per_frame, "rise_per_frame"}})
+    if (!(value > 0 && value <= 1)) fail(std::string(name) + " must be in (0, 1]", std::string("exposure.") + name);
+  if (!(e.min_gain > 0 && e.max_gain >= e.min_gain && std::isfinite(e.max_gain)))
+    fail("gains must satisfy 0 < min_gain <= max_gain < inf", "exposure.min_gain");
+  impl_->exposure = e;
+  impl_->gain = e.gain;
 }
 
 void Renderer::set_clip_range(double near_m, double far_m) {
@@ -391,12 +406,12 @@ Frame Renderer::render() {
     glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(m.mesh.triangles.size()), GL_UNSIGNED_INT, nullptr);
   }
   const std::size_t n = static_cast<std::size_t>(s.canvas_w) * s.canvas_h;
-  std::vector<std::uint8_t> rgba(4 * n);
+  std::vector<float> rgba(4 * n);
   std::vector<float> z(n);
   std::vector<std::uint32_t> id(n);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   glReadBuffer(GL_COLOR_ATTACHMENT0);
-  glReadPixels(0, 0, s.canvas_w, s.canvas_h, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  glReadPixels(0, 0, s.canvas_w, s.canvas_h, GL_RGBA, GL_FLOAT, rgba.data());
   glReadBuffer(GL_COLOR_ATTACHMENT1);
   glReadPixels(0, 0, s.canvas_w, s.canvas_h, GL_RED, GL_FLOAT, z.data());
   glReadBuffer(GL_COLOR_ATTACHMENT2);
@@ -406,16 +421,17 @@ Frame Renderer::render() {
   Frame f;
   f.width_px = c.width_px;
   f.height_px = c.height_px;
-  f.rgb.resize(static_cast<std::size_t>(f.width_px) * f.height_px * 3);
-  f.depth_m.resize(static_cast<std::size_t>(f.width_px) * f.height_px);
-  f.instance.resize(f.depth_m.size());
+  const std::size_t pixels = static_cast<std::size_t>(f.width_px) * f.height_px;
+  std::vector<float> radiance(3 * pixels);  // linear, unclamped
+  f.depth_m.resize(pixels);
+  f.instance.resize(pixels);
   auto gl_index = [&](int x, int y) { return static_cast<std::size_t>(y) * s.canvas_w + x; };
   for (int v = 0; v < f.height_px; ++v)
     for (int u = 0; u < f.width_px; ++u) {
       const std::size_t o = f.index(u, v);
       if (s.map_u.empty()) {
         const std::size_t g = gl_index(u, v);
-        for (int k = 0; k < 3; ++k) f.rgb[3 * o + k] = rgba[4 * g + k];
+        for (int k = 0; k < 3; ++k) radiance[3 * o + k] = rgba[4 * g + k];
         f.depth_m[o] = z[g];
         f.instance[o] = id[g];
         continue;
@@ -424,16 +440,33 @@ Frame Renderer::render() {
       const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, s.canvas_w - 2);
       const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, s.canvas_h - 2);
       const double ax = x - x0, ay = y - y0;
-      for (int k = 0; k < 3; ++k) {
-        const double val = (1 - ax) * (1 - ay) * rgba[4 * gl_index(x0, y0) + k] + ax * (1 - ay) * rgba[4 * gl_index(x0 + 1, y0) + k] +
-                           (1 - ax) * ay * rgba[4 * gl_index(x0, y0 + 1) + k] + ax * ay * rgba[4 * gl_index(x0 + 1, y0 + 1) + k];
-        f.rgb[3 * o + k] = static_cast<std::uint8_t>(std::lround(std::clamp(val, 0.0, 255.0)));
-      }
+      for (int k = 0; k < 3; ++k)
+        radiance[3 * o + k] = static_cast<float>(
+            (1 - ax) * (1 - ay) * rgba[4 * gl_index(x0, y0) + k] + ax * (1 - ay) * rgba[4 * gl_index(x0 + 1, y0) + k] +
+            (1 - ax) * ay * rgba[4 * gl_index(x0, y0 + 1) + k] + ax * ay * rgba[4 * gl_index(x0 + 1, y0 + 1) + k]);
       const std::size_t g = gl_index(std::clamp(static_cast<int>(std::lround(x)), 0, s.canvas_w - 1),
                                      std::clamp(static_cast<int>(std::lround(y)), 0, s.canvas_h - 1));
       f.depth_m[o] = z[g];
       f.instance[o] = id[g];
     }
+  const Exposure& ae = s.exposure;
+  if (ae.automatic) {
+    std::vector<float> brightest(pixels);
+    for (std::size_t o = 0; o < pixels; ++o)
+      brightest[o] = std::max({radiance[3 * o], radiance[3 * o + 1], radiance[3 * o + 2]});
+    const std::size_t q = std::min(pixels - 1, static_cast<std::size_t>(ae.percentile * static_cast<double>(pixels)));
+    std::nth_element(brightest.begin(), brightest.begin() + static_cast<std::ptrdiff_t>(q), brightest.end());
+    if (brightest[q] > 0) {
+      const double metered = std::clamp(ae.target / brightest[q], ae.min_gain, ae.max_gain);
+      s.gain = metered <= s.gain ? metered : s.gain * std::pow(metered / s.gain, ae.rise_per_frame);
+    }
+  }
+  f.exposure = s.gain;
+  f.rgb.resize(3 * pixels);
+  for (std::size_t i = 0; i < f.rgb.size(); ++i) {
+    const double exposed = std::min(1.0, s.gain * radiance[i]);
+    f.rgb[i] = static_cast<std::uint8_t>(std::lround(255 * (ae.gamma == 1 ? exposed : std::pow(exposed, 1 / ae.gamma))));
+  }
   cv::Mat img(f.height_px, f.width_px, CV_8UC3, f.rgb.data());  // wraps f.rgb, edited in place
   if (s.sensor.defocus_sigma_px > 0) cv::GaussianBlur(img, img, {0, 0}, s.sensor.defocus_sigma_px);
   if (s.sensor.noise_sd_levels > 0) {

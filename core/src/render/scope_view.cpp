@@ -9,6 +9,10 @@ ScopeViewSpec::ScopeViewSpec() {
   material.specular = 0.25f;                     // moist, distension fluid on it
   material.shininess = 30.0f;
   lighting.reference_distance_m = 0.04f;         // unit irradiance at the fundus seen from the inner os
+  // The scope's camera exposes itself: the light at its tip gives (d_ref/d)² more irradiance at 1 mm
+  // from the wall than at the fundus 4 cm away (a factor 1,600), far beyond a fixed exposure.
+  exposure.automatic = true;
+  exposure.gamma = 2.2;
 }
 
 ScopeView::ScopeView(const Eigen::Matrix3Xi& surface_triangles, const std::vector<int>& surface_nodes,
@@ -21,6 +25,7 @@ ScopeView::ScopeView(const Eigen::Matrix3Xi& surface_triangles, const std::vecto
   if (surface_triangles.size() && (surface_triangles.minCoeff() < 0 || surface_triangles.maxCoeff() >= n))
     throw Error("surface triangle index outside surface_nodes", ErrorContext{"", 0, "scope_view.surface_triangles", -1});
   renderer_.set_lighting(spec.lighting);
+  renderer_.set_exposure(spec.exposure);
   renderer_.set_sensor(spec.sensor);
   renderer_.set_clip_range(spec.near_m, spec.far_m);
   gather(positions_m);

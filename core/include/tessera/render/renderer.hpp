@@ -13,7 +13,9 @@
 // with d the distance from the tip and θ the angle off the optical axis. Lens distortion is applied
 // exactly: the pinhole image is rendered on a canvas that covers every ideal pixel the distorted
 // image needs, then resampled through CameraModel::undistort_pixel (bilinear for colour, nearest for
-// depth and id). Last, the sensor (SensorModel) blurs and adds noise to the colour image only.
+// depth and id). The radiance stays in floating point (unclamped) until it is exposed (Exposure:
+// gain, saturation at full scale, 8-bit encoding); then the sensor (SensorModel) blurs it and adds
+// noise.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -47,7 +49,27 @@ struct Lighting {
   float spot_exponent = 2.0f;
 };
 
-// Image formation after the optics, applied to the colour image (depth and instance stay exact):
+// Exposure, the first stage of image formation after the optics: linear radiance × gain, saturated at
+// 1, encoded to 8 bits as 255 · v^(1/gamma) (gamma 1: linear; 2.2: the usual camera encoding, ITU-R
+// BT.709's transfer is close to it, which keeps the dim far cavity visible next to a near, bright
+// wall). With `automatic`, the gain is the one that puts the `percentile` quantile of the frame's
+// brightest channel max(R, G, B) (metering the channel that clips first, not the luminance, keeps a
+// red tissue's red channel from saturating) at `target` of full scale, so at most 1 − percentile of
+// the pixels, the brightest (specular highlights), saturate. It applies to the frame it was metered on
+// when the view brightens (no saturated frames from a lagging gain); when the view darkens the log
+// gain closes `rise_per_frame` of its gap to the metered one per frame (smoothed, as a camera's
+// exposure loop is). Kept within [min_gain, max_gain]; a black frame keeps the gain.
+struct Exposure {
+  double gain = 1;  // the fixed gain, and the automatic one's start
+  double gamma = 1;
+  bool automatic = false;
+  double percentile = 0.97;
+  double target = 0.9;
+  double rise_per_frame = 0.5;
+  double min_gain = 1e-4, max_gain = 1e4;
+};
+
+// Image formation after exposure, applied to the colour image (depth and instance stay exact):
 //  1. defocus blur: a Gaussian point-spread function of SD defocus_sigma_px, uniform over the image
 //     (the circle of confusion of a thin lens, blur diameter c = A f |z − z_f| / (z (z_f − f)), is
 //     taken as constant: the endoscope's working range is small against its depth of field; the
@@ -67,6 +89,7 @@ struct Frame {
   std::vector<std::uint8_t> rgb;       // 3 bytes per pixel, top row first
   std::vector<float> depth_m;          // camera-frame z, +inf for background
   std::vector<std::uint32_t> instance; // mesh id, 0 for background
+  double exposure = 1;                 // the gain this frame was exposed with
   std::size_t index(int u, int v) const { return static_cast<std::size_t>(v) * width_px + u; }
 };
 
@@ -81,8 +104,12 @@ class Renderer {
   void set_camera(const CameraModel& camera);
   void set_camera_pose(const Eigen::Isometry3d& T_world_camera);
   void set_lighting(const Lighting& lighting);
-  // Error (field "sensor.<name>") on a negative or non-finite value, or a blur over 20 px.
+  // Error (field "sensor.<name>") on a negative or non-finite value, or a blur over 20 px. Restarts
+  // the noise sequence.
   void set_sensor(const SensorModel& sensor);
+  // Error (field "exposure.<name>") on a gain or gamma <= 0 or not finite, a percentile, target or
+  // rise outside (0, 1], or gains not 0 < min_gain <= max_gain < inf. Restarts at `gain`.
+  void set_exposure(const Exposure& exposure);
   void set_clip_range(double near_m, double far_m);
 
   // Adds a triangle mesh (positions in its own frame, metres) and returns its id (1, 2, ...).

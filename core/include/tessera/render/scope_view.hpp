@@ -4,7 +4,10 @@
 //
 // Frames: the scope tip's tool frame is the camera's optical frame — the scope looks along its +z, its
 // +x is image right and +y image down — so T_world_camera = T_world_tool. The light is the renderer's
-// scope-tip spotlight (Lighting), which is where a hysteroscope's fibre light exits.
+// scope-tip spotlight (Lighting), which is where a hysteroscope's fibre light exits; its irradiance
+// falls off as (d_ref/d)², so the camera runs with automatic exposure and a 2.2 gamma (Exposure): a wall 1 mm away is bright but not saturated, the far fundus dim but visible. The
+// near plane (0.5 mm) sits inside the 2.5 mm tip cap, so the wall stays in view while the cap
+// touches it.
 // The surface is given as a tissue model gives it (tissue::DeformableBody::surface_triangles() indexing
 // surface_nodes(), whose entries index positions_m() columns), so any tissue model can be viewed
 // without render depending on tissue.
@@ -20,6 +23,7 @@ namespace tessera::render {
 struct ScopeViewSpec {
   CameraModel camera = CameraModel::from_horizontal_fov(320, 240, 100.0 * M_PI / 180);  // wide-angle scope
   Lighting lighting;
+  Exposure exposure;            // default: automatic, gamma 2.2 (set in scope_view.cpp)
   SensorModel sensor;
   Material material;            // default: moist pink endometrium (set in scope_view.cpp)
   double near_m = 0.0005, far_m = 0.5;
