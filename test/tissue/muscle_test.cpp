@@ -81,6 +81,46 @@ TEST(Muscle, StaticContractionConverges) {
   EXPECT_LT(body.positions_m().row(0).maxCoeff(), 0.02 - 1e-5);
 }
 
+// The chain weighting makes the muscle's pull a_m independent of how many edges a fibre is cut into:
+// a 2 cm bar of 4 parallel fibre chains, cut into 2 or 4 cells along x, pulls its end face with
+// exactly a_m at rest (fibres are straight there), where the normalised weighting gives ≈ a_m / cells.
+TEST(Muscle, ChainWeightingPullsWithTheActivationAtAnyRefinement) {
+  for (int cells : {2, 4}) {
+    const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.02, 0.01, 0.01), cells, 1, 1, mesh::HexSplit::kFive);
+    for (FibreWeighting w : {FibreWeighting::kChain, FibreWeighting::kNormalised}) {
+      FemSpec s;
+      s.material = testing::material(MaterialLaw::kCorotational, 1e4, 0.45);
+      s.fibre_weighting = w;
+      MuscleSpec m{"x_fibres", {}};
+      for (int chain = 0; chain < 4; ++chain)
+        for (int i = 0; i < cells; ++i) m.edges.push_back({chain * (cells + 1) + i, chain * (cells + 1) + i + 1});
+      s.muscles.push_back(m);
+      FemBody body = testing::make_body(box, s);
+      body.set_activation(0, 0.3);
+      const FemEvaluation ev = body.evaluate(body.model().rest_positions_m, false);
+      double pull_N = 0.0;  // −x force on the x = 0.02 m face
+      for (int i = 0; i < box.num_nodes(); ++i)
+        if (box.positions_m(0, i) > 0.02 - 1e-12) pull_N -= ev.fibre_force_N(0, i);
+      if (w == FibreWeighting::kChain)
+        EXPECT_NEAR(pull_N, 0.3, 1e-14) << cells << " cells";
+      else  // the end edges' share of the muscle's mass: about a_m / cells (0.075 N of 0.3 at 4 cells)
+        EXPECT_NEAR(pull_N, 0.3 / cells, 0.3 * 0.3 / cells) << cells << " cells";
+    }
+  }
+  // A branching edge set is not a chain: refused, naming the muscle and the node.
+  const mesh::TetMesh box = mesh::make_box(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.02, 0.01, 0.01), 2, 1, 1, mesh::HexSplit::kFive);
+  FemSpec s;
+  s.material = testing::material(MaterialLaw::kCorotational, 1e4, 0.45);
+  s.fibre_weighting = FibreWeighting::kChain;
+  s.muscles.push_back(MuscleSpec{"fan", {{1, 0}, {1, 2}, {1, 4}}});
+  try {
+    testing::make_body(box, s);
+    ADD_FAILURE() << "a branching muscle was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("fan' branch at node 1"), std::string::npos) << e.what();
+  }
+}
+
 // Table 1 of the tongue paper, task A (posterior genioglossus, 2 N for 1.2 s) on the 3600-tet
 // procedural tongue: WRP and LSD (h = 20 ms, once-linearised implicit Euler with the fibre Jacobian,
 // i.e. also the paper's 20 ms stability claim) against the Yeoh reference (Newton to 1e-6 per step),

@@ -4,7 +4,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <map>
+#include <string>
+#include <unordered_map>
 
 #include "tessera/common/error.hpp"
 #include "tessera/mesh/quality.hpp"
@@ -195,6 +198,21 @@ FemModel FemModel::build(const mesh::TetMesh& mesh_in, const FemSpec& spec_in) {
     if (f == first) continue;
     if (spec.fibre_weighting == FibreWeighting::kNormalised) {
       m.fibre_weight.segment(first, f - first) /= total;
+    } else if (spec.fibre_weighting == FibreWeighting::kChain) {
+      // Chains are the connected components of the muscle's edge graph (union–find over its nodes);
+      // a node with three or more fibre edges would make a branching network, not a chain.
+      std::unordered_map<int, int> parent, degree;
+      std::function<int(int)> root = [&](int a) { return parent[a] == a ? a : parent[a] = root(parent[a]); };
+      for (const auto& [i, j] : ms.edges) {
+        for (int a : {i, j}) {
+          parent.emplace(a, a);
+          if (++degree[a] > 2) fail("fibre chains of muscle '" + ms.name + "' branch at node " + std::to_string(a), "muscles", first);
+        }
+        parent[root(i)] = root(j);
+      }
+      std::unordered_map<int, double> chain_mass;
+      for (int e = first; e < f; ++e) chain_mass[root(m.fibre_edges(0, e))] += m.fibre_weight(e);
+      for (int e = first; e < f; ++e) m.fibre_weight(e) = chain_mass[root(m.fibre_edges(0, e))] / total;
     } else {
       std::vector<int> nodes;
       for (const auto& e : ms.edges) nodes.insert(nodes.end(), {e.first, e.second});

@@ -30,8 +30,12 @@ struct MuscleSpec {
 
 // Fibre weights w_ij in α_ij = a_m w_ij (spec tongue §2.5; the paper does not give the rule):
 //   normalised  w_ij = (m_i + m_j) / Σ_muscle (m_k + m_l): the tensions of a muscle sum to a_m;
-//   mean_mass   w_ij = (m_i + m_j) / (2 m̄), m̄ the mean nodal mass of the muscle: each fibre ≈ a_m.
-enum class FibreWeighting { kNormalised, kMeanMass };
+//   mean_mass   w_ij = (m_i + m_j) / (2 m̄), m̄ the mean nodal mass of the muscle: each fibre ≈ a_m;
+//   chain       the muscle's edges form serial chains (its edge graph's connected paths, one per
+//               anatomical fibre); every edge of chain c carries w_c = M_c / Σ_c' M_c', M_c = Σ_(i,j)∈c
+//               (m_i + m_j), so the chains' tensions sum to a_m: the muscle pulls with a_m whatever
+//               number of edges a fibre is cut into (normalised divides it by the edges per chain).
+enum class FibreWeighting { kNormalised, kMeanMass, kChain };
 
 struct FemSpec {
   Material material;
