@@ -6,6 +6,8 @@
 #include "tessera/collide/contact_checks.hpp"
 #include "tessera/collide/friction.hpp"
 #include "tessera/collide/penalty_contact.hpp"
+#include "tessera/collide/surface_bvh.hpp"
+#include "tessera/collide/surface_penalty.hpp"
 #include "tessera/fluid/factory.hpp"
 #include "tessera/render/scope_view.hpp"
 #include "tessera/tissue/factory.hpp"
@@ -57,6 +59,86 @@ ToolSetup make_tool(const scene::Params& p, bool capsule) {
   return t;
 }
 
+// The warnings of contact_checks.hpp: surface nodes the tool passed over since its previous pose
+// (when there is one), and a tool inside the tissue that touches nothing.
+void run_contact_checks(const collide::ToolModel& tool, const Eigen::Isometry3d* T_world_tool_previous,
+                        const collide::ToolState& state, const TissueView& tissue, collide::ContactResult* out) {
+  const tissue::DeformableBody& body = tissue.body;
+  const Eigen::Matrix3Xd& x = tissue.state.positions_m;
+  if (T_world_tool_previous)
+    out->tunnelled_nodes = collide::count_tunnelled_nodes(tool, *T_world_tool_previous, state.T_world_tool, x, body.surface_nodes());
+  const Eigen::Vector3d o = state.T_world_tool.translation();
+  if (out->num_contacts == 0) {
+    const Eigen::Matrix3Xd s = x(Eigen::all, body.surface_nodes());
+    const bool in_box = (o.array() >= s.rowwise().minCoeff().array()).all() && (o.array() <= s.rowwise().maxCoeff().array()).all();
+    out->tool_inside_tissue = in_box && collide::inside_closed_surface(o, x, body.surface_triangles(), body.surface_nodes());
+  }
+}
+
+// surface_penalty: the triangle penalty (surface_penalty.hpp) against the surface triangles the tool
+// overlaps, found in an FCL hierarchy (surface_bvh.hpp) refitted whenever a new tissue state has been
+// handed over; the same warnings as node_penalty. No friction.
+class SurfacePenaltyContact final : public ContactModel {
+ public:
+  SurfacePenaltyContact(collide::PenaltyContactModel model, const tissue::DeformableBody& body)
+      : model_(model),
+        adjacency_(node_triangles(body), static_cast<int>(body.positions_m().cols())),
+        bvh_(body.rest_mesh().positions_m, adjacency_.triangles()) {
+    no_friction_.setZero(body.positions_m().cols());
+    reset();
+  }
+
+  void update(const collide::ToolModel& tool, const collide::ToolState& state, const TissueView& tissue, double,
+              collide::ContactResult* out) override {
+    if (tissue.state.time_s != bvh_time_s_) {
+      bvh_.refit(tissue.state.positions_m);
+      bvh_time_s_ = tissue.state.time_s;
+    }
+    bvh_.contacts(tool, state.T_world_tool, bvh_.num_triangles(), &hits_);
+    candidates_.clear();
+    for (const auto& h : hits_) candidates_.push_back(h.triangle);
+    std::sort(candidates_.begin(), candidates_.end());
+    candidates_.erase(std::unique(candidates_.begin(), candidates_.end()), candidates_.end());
+    collide::compute_surface_penalty_contact(model_, tool, state, tissue.state.positions_m, tissue.state.velocities_m_s,
+                                             adjacency_, candidates_, out);
+    run_contact_checks(tool, has_previous_ ? &T_world_tool_previous_ : nullptr, state, tissue, out);
+    T_world_tool_previous_ = state.T_world_tool;
+    has_previous_ = true;
+  }
+
+  void reset() override {
+    has_previous_ = false;
+    T_world_tool_previous_ = Eigen::Isometry3d::Identity();
+    bvh_time_s_ = -1.0;
+  }
+
+  void hash(sim::StateHasher& h) const override {
+    h.add(has_previous_ ? 1 : 0);
+    h.add(T_world_tool_previous_.matrix());
+  }
+
+  const Eigen::VectorXd& friction_work_density_J_m2() const override { return no_friction_; }
+
+ private:
+  // The surface triangles over tissue node indices (the body's index surface_nodes()).
+  static Eigen::Matrix3Xi node_triangles(const tissue::DeformableBody& body) {
+    Eigen::Matrix3Xi t = body.surface_triangles();
+    for (int j = 0; j < t.cols(); ++j)
+      for (int k = 0; k < 3; ++k) t(k, j) = body.surface_nodes()[t(k, j)];
+    return t;
+  }
+
+  collide::PenaltyContactModel model_;
+  collide::SurfaceAdjacency adjacency_;
+  collide::SurfaceBvh bvh_;
+  double bvh_time_s_ = -1.0;  // tissue time of the positions the hierarchy is fitted to
+  std::vector<collide::SurfaceContact> hits_;
+  std::vector<int> candidates_;
+  bool has_previous_ = false;
+  Eigen::Isometry3d T_world_tool_previous_ = Eigen::Isometry3d::Identity();
+  Eigen::VectorXd no_friction_;  // Ω_f = 0 at every node
+};
+
 // node_penalty: the penalty normal force (penalty_contact.hpp), optionally Coulomb friction on top
 // (friction.hpp: slip increment Δg_i = Δx_i − v_tool(x_i) dt of the tissue node against the tool, Δx_i
 // its displacement since the last contact update (zero between two tissue steps: ẋ_i dt would count a
@@ -90,16 +172,9 @@ class NodePenaltyContact final : public ContactModel {
     collide::compute_penalty_contact(model_, tool, state, x, tissue.state.velocities_m_s, body.surface_nodes(), out);
     if (friction_) apply_friction(state, x, dt_s, out);
     positions_previous_m_ = x;
-    if (has_previous_)
-      out->tunnelled_nodes = collide::count_tunnelled_nodes(tool, T_world_tool_previous_, state.T_world_tool, x, body.surface_nodes());
+    run_contact_checks(tool, has_previous_ ? &T_world_tool_previous_ : nullptr, state, tissue, out);
     T_world_tool_previous_ = state.T_world_tool;
     has_previous_ = true;
-    const Eigen::Vector3d o = state.T_world_tool.translation();
-    if (out->num_contacts == 0) {
-      const Eigen::Matrix3Xd s = x(Eigen::all, body.surface_nodes());
-      const bool in_box = (o.array() >= s.rowwise().minCoeff().array()).all() && (o.array() <= s.rowwise().maxCoeff().array()).all();
-      out->tool_inside_tissue = in_box && collide::inside_closed_surface(o, x, body.surface_triangles(), body.surface_nodes());
-    }
   }
 
   void reset() override {
@@ -181,6 +256,13 @@ Registry builtin_registry() {
     const double k_t = p.number("tangential_stiffness_N_m", m.stiffness_N_m, scene::Range::positive());
     if (mu > 0.0) friction = collide::CoulombFrictionModel{mu, k_t};
     return std::make_unique<NodePenaltyContact>(m, friction, *c.tissue);
+  });
+  r.add<ContactModel>("contact", "surface_penalty", [](const scene::Params& p, const BuildContext& c) {
+    if (!c.tissue || !c.tool) p.fail("type", "surface_penalty contact needs both a tissue and a tool component");
+    collide::PenaltyContactModel m;
+    m.stiffness_N_m = p.number("stiffness_N_m", scene::Range::positive());
+    m.damping_N_s_m = p.number("damping_N_s_m", 0.0, scene::Range::non_negative());
+    return std::make_unique<SurfacePenaltyContact>(m, *c.tissue);
   });
   r.add<fluid::DistensionFluid>("fluid", "stable_fluids", [](const scene::Params& p, const BuildContext&) {
     return fluid::make_fluid("stable_fluids", p);
