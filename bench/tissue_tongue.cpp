@@ -2,16 +2,21 @@
 // tongue (tissue/tongue.hpp): for each task A–E, WRP (stiffness-warped) and LSD (linear) at the
 // paper's h = 10 ms, once-linearised implicit Euler with the fibre Jacobian, against the Yeoh
 // hyperelastic reference (backward Euler, Newton to 1e-8 per step, h = --ref-dt), errors at the 10
-// mid-sagittal nodes at t = 1.2 s (paper eq. 4). Knob: the fibre weighting (normalised: the fibre
-// tensions of a muscle sum to its activation; mean_mass: each fibre carries about the activation,
-// the spec's sensitivity option). The paper: WRP mean <= 1 mm, WRP 2-3x better than LSD.
+// mid-sagittal nodes at t = 1.2 s (paper eq. 4), and over all nodes. Knob: the fibre weighting
+// (normalised: the tensions of a muscle's edges sum to its activation; chain: the tensions of its
+// fibre chains do, so the muscle pulls with its activation — about 9x normalised on this tongue, whose
+// fibres are 7–9 edges long; mean_mass: each edge carries about the activation, the spec's sensitivity
+// option). The paper: WRP mean <= 1 mm, WRP 2-3x better than LSD. Each model's smallest element volume
+// ratio J = det F at the end is printed beside its error: where J falls, the linear strain measure of
+// WRP and LSD departs from the hyperelastic law whatever the rotation.
 // Knob: the reference law (yeoh: the paper's C₁ = 1152, C₂ = 540 Pa; neo_hookean: the same small-strain
 // E and ν without Yeoh's C₂ stiffening), which separates warping's error from the law's nonlinearity.
-// Usage: bench_tissue_tongue [--tasks ABCDE] [--weighting normalised|mean_mass] [--reference yeoh|neo_hookean]
+// Usage: bench_tissue_tongue [--tasks ABCDE] [--weighting normalised|chain|mean_mass] [--reference yeoh|neo_hookean]
 //                            [--ref-dt 0.005] [--wrp-newton 1] [--activation-scale 1] [--duration 1.2]
 //                            [--poisson NU (all models; default the paper's 0.49)] [--csv out.csv]
 #include <omp.h>
 
+#include <Eigen/Dense>
 #include <cstring>
 
 #include "harness/sweep.hpp"
@@ -24,7 +29,7 @@ using namespace tessera::tissue;
 
 int main(int argc, char** argv) {
   std::string tasks = "ABCDE", csv = "tissue_tongue.csv";
-  std::vector<std::string> weightings = {"normalised", "mean_mass"}, references = {"yeoh"};
+  std::vector<std::string> weightings = {"normalised", "chain"}, references = {"yeoh"};
   double ref_dt = 0.005;
   int wrp_newton = 1;
   double activation_scale = 1.0, duration_s = 1.2, poisson = 0.0;
@@ -59,7 +64,8 @@ int main(int argc, char** argv) {
       FemSpec s = tongue.spec;
       s.material = tongue_material(law);
       if (poisson > 0.0) s.material.poisson_ratio = poisson;
-      s.fibre_weighting = c.at("weighting") == "mean_mass" ? FibreWeighting::kMeanMass : FibreWeighting::kNormalised;
+      const std::string& w = c.at("weighting");
+      s.fibre_weighting = w == "mean_mass" ? FibreWeighting::kMeanMass : w == "chain" ? FibreWeighting::kChain : FibreWeighting::kNormalised;
       FemOptions o;
       o.newton_iterations = newton;
       o.newton_tolerance = 1e-8;
@@ -84,6 +90,25 @@ int main(int argc, char** argv) {
       r.stable = false;
       return r;
     }
+    // Smallest det F over the corner tets of a configuration.
+    auto min_volume_ratio = [&](const Eigen::Matrix3Xd& x) {
+      double min_j = 1e300;
+      const mesh::TetMesh& m = tongue.mesh;
+      for (int e = 0; e < m.num_tets(); ++e) {
+        Eigen::Matrix3d rest, now;
+        for (int a = 1; a < 4; ++a) {
+          rest.col(a - 1) = m.positions_m.col(m.tets(a, e)) - m.positions_m.col(m.tets(0, e));
+          now.col(a - 1) = x.col(m.tets(a, e)) - x.col(m.tets(0, e));
+        }
+        min_j = std::min(min_j, now.determinant() / rest.determinant());
+      }
+      return min_j;
+    };
+    r.extra["wrp_min_J"] = min_volume_ratio(wrp);
+    r.extra["lsd_min_J"] = min_volume_ratio(lsd);
+    r.extra["ref_min_J"] = min_volume_ratio(ref);
+    r.extra["wrp_all_nodes_mean_mm"] = 1e3 * (wrp - ref).colwise().norm().mean();
+    r.extra["lsd_all_nodes_mean_mm"] = 1e3 * (lsd - ref).colwise().norm().mean();
     double mean[2] = {0, 0}, max[2] = {0, 0}, moved = 0;
     const Eigen::Matrix3Xd* models[2] = {&wrp, &lsd};
     for (int node : tongue.evaluation_nodes) {
