@@ -383,8 +383,9 @@ StepReport FemBody::step(double dt_s) {
       continue;
     }
     report.inverted_elements = ev.inverted_elements;
-    std::swap(w.K, ev.stiffness);
-    std::swap(w.Kf, ev.fibre_stiffness);
+    // Member swap: Eigen 3.4's SparseMatrix has no move constructor, so std::swap would copy it 3 times.
+    w.K.swap(ev.stiffness);
+    w.Kf.swap(ev.fibre_stiffness);
     // K₀ (damping) is K of the first iterate; keep a copy only if later iterates overwrite K.
     if (k == 0 && options_.newton_iterations > 1) w.K0 = w.K;
     const solve::SparseMatrix& K0m = options_.newton_iterations > 1 ? w.K0 : w.K;
