@@ -122,14 +122,18 @@ Eigen::Matrix3d polar_rotation(const Eigen::Matrix3d& F) {
   const double det = F.determinant();
   if (det > 1e-6 * scale * std::sqrt(scale)) {
     Eigen::Matrix3d X = F;
+    bool scaled = true;
     for (int k = 0; k < 30; ++k) {
       const Eigen::Matrix3d H = cofactor(X);  // X⁻ᵀ = cof(X) / det X
       const double d = X.col(0).dot(H.col(0));
-      const double zeta = std::cbrt(1.0 / d);
+      const double zeta = scaled ? std::cbrt(1.0 / d) : 1.0;
       const Eigen::Matrix3d Xn = 0.5 * (zeta * X + H / (zeta * d));
       const double change = (Xn - X).squaredNorm();
       X = Xn;
-      if (change < 1e-28) return X;
+      // The iteration converges quadratically: the error of X is now of order ‖ΔX‖², i.e. `change`.
+      if (change < 1e-20) return X;
+      // Close to R the unscaled iteration is already quadratic; scaling then only costs a cube root.
+      if (change < 1e-6) scaled = false;
     }
   }
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
