@@ -190,6 +190,16 @@ ligaments:   # tension-only strands: slack up to slack_ratio x their reference l
   # capsules (10 000 N/m) let Bullet's explicit force path at 0.5 ms sub-steps break the left-right symmetry.
   tmj_capsule: {a: {body: skull, point_m: [0.050, -0.008, 0.002]}, b: {body: mandible, point_m: [0.050, -0.002, 0.000]},
                 stiffness_N_per_m: 5000, damping_Ns_per_m: 0.1, slack_ratio: 2.1}
+muscle_length_limits:
+  # The closers' l_max (Peck 2000 ratios, spec §5.3) is their maximal length: the passive ramp ends there and a
+  # longer muscle-tendon unit can only stretch its tendon. Each listed muscle (both sides) gets a tension-only
+  # strand along it, slack up to l_max, of its tendon's stiffness F_max / (strain * r_t * l_opt) (59-300 kN/m).
+  # Upright the openers run out of their force-length window first (wide gape 36 mm, every limit slack); with the
+  # head 15 deg back they open the jaw until MP, AT and SM reach l_max: 50.4 mm (49.1 mm with rigid limits).
+  # The suprahyoid, infrahyoid and laryngeal l_max are the spec's generic 1.285 placeholders and get no limit.
+  muscles: "AT MT PT SM DM MP"
+  tendon_strain_at_max_force: 0.033   # Zajac 1989: tendon strain at maximum isometric force
+  damping_Ns_per_m: 0.1
 groups:   # functional groups (spec §5.3), space-separated muscle names; every pair name (AT) is a group too
   closers: "AT MT PT SM DM MP"
   openers: "AD AM PM ILP"

@@ -181,15 +181,42 @@ TEST(JawTasks, WideGapeReachesTheReportedOpening) {
   EXPECT_LT(end.constraint_violation_m, 1e-4);
 }
 
-TEST(JawTasks, HeadRotationWidensTheGape) {
-  // Paper: 50–51 mm with the head 15° back vs 35–38 mm upright. This model opens wider with the head
-  // back (the hyoid stays with the sternum while the chin turns up away from it) and lowers the larynx
-  // by about 1 mm, but overshoots the 50–51 mm figure (59 mm; see data/jaw/tasks/wide_gape_head15.yaml).
+// Strand forces of the closers' length limits (jaw_muscles.yaml muscle_length_limits) at the end of a task.
+std::vector<double> closer_limit_forces_N(const std::string& task_name) {
+  const JawTask task = load_jaw_task(jaw_data_dir() / "tasks" / (task_name + ".yaml"));
+  JawSimulator sim(model(), task.options);
+  for (const auto& [name, s] : task.passive_scale) sim.set_passive_scale(name, s);
+  for (long i = 0; i < std::lround(task.duration_s / task.dt_s); ++i) {
+    for (const auto& [name, timeline] : task.excitation) sim.excitations().set(name, timeline.at(sim.time_s()));
+    sim.step(task.dt_s);
+  }
+  std::vector<double> out;
+  for (std::size_t i = 0; i < model().strands.size(); ++i)
+    if (model().strands[i].name.size() > 6 && model().strands[i].name.compare(model().strands[i].name.size() - 6, 6, "_limit") == 0)
+      out.push_back(sim.strand_forces_N()[i]);
+  return out;
+}
+
+TEST(JawTasks, HeadRotationWidensTheGapeToTheClosersMaximalLength) {
+  // Paper: 50 mm (text) / 51 mm (caption) with the head 15° back vs 35-38 mm upright; acceptance ±2 mm.
+  // With the head back the hyoid stays with the sternum while the chin turns up, so the openers start longer and
+  // open the jaw until the closers reach their maximal length l_max (measured 50.4 mm; 59.3 mm without the
+  // length limits, whose tendon stiffness comes from Zajac's 3.3 % tendon strain, not from this target).
+  // Upright the openers' force-length window ends the opening first and every limit is slack.
   const std::vector<TaskSample> up = run("wide_gape"), back = run("wide_gape_head15");
-  EXPECT_GT(back.back().gap_m, up.back().gap_m + 8e-3);
+  EXPECT_GT(back.back().gap_m, 48e-3);
+  EXPECT_LT(back.back().gap_m, 53e-3);
+  double max_gap = 0.0;
+  for (const TaskSample& x : back) max_gap = std::max(max_gap, x.gap_m);
+  EXPECT_LT(max_gap, 53e-3);  // no overshoot past the limit
   const double lowering_m = at(back, 0.3).larynx_world_m.z() - back.back().larynx_world_m.z();
   EXPECT_GT(lowering_m, 0.5e-3);
   EXPECT_LT(lowering_m, 2e-3);
+  EXPECT_LT(back.back().constraint_violation_m, 1e-4);
+  const std::vector<double> upright_N = closer_limit_forces_N("wide_gape"), back_N = closer_limit_forces_N("wide_gape_head15");
+  ASSERT_EQ(upright_N.size(), 12u);
+  EXPECT_EQ(*std::max_element(upright_N.begin(), upright_N.end()), 0.0);
+  EXPECT_GT(*std::max_element(back_N.begin(), back_N.end()), 10.0);  // measured MP 53 N, AT 29 N, SM 7 N per side
 }
 
 TEST(JawTasks, SwallowRaisesTheLarynxAndMovesItForward) {
@@ -236,9 +263,13 @@ TEST(JawConstraints, DriftBoundedOverOneHundredThousandSteps) {
 }
 
 TEST(JawConstraints, SymmetricDriveKeepsTheJawMidSagittal) {
+  // Openers switched from 0 to 60 % at once throw the jaw open at ~1.7 m/s into the closers' length limits
+  // (tendon-stiff strands, up to 300 kN/m): Bullet's explicit force path needs sub-steps of 0.25 ms there (at
+  // 0.5 ms it rings against the limits and loses the symmetry), as the jaw node uses for arbitrary inputs.
   for (Solver s : {Solver::kDantzig, Solver::kReferenceRK4}) {
     SimOptions o;
     o.solver = s;
+    o.max_substep_s = 0.25e-3;
     JawSimulator sim(model(), o);
     sim.excitations().set("openers", 0.6);
     sim.excitations().set("hyoid_depressors", 0.2);

@@ -301,6 +301,30 @@ JawModel load_jaw_model(const std::filesystem::path& urdf_file, const std::files
     }
   }
 
+  // Muscle length limits: beyond l_max a listed muscle's fibres are at their maximal length (the spec's
+  // Peck passive ramp ends there, f_P = 1) and the muscle–tendon unit stretches only in its tendon. Each
+  // limit is a tension-only strand along the muscle, slack up to l_max, of the tendon's stiffness
+  // k = F_max / (ε₀ r_t l_opt), ε₀ the tendon strain at F_max (3.3 %, Zajac 1989, Crit. Rev. Biomed. Eng.
+  // 17). Only muscles with a tendon (r_t > 0) can be listed.
+  if (root_p.has("muscle_length_limits")) {
+    const scene::Params lim = root_p.child("muscle_length_limits");
+    const double strain = lim.number("tendon_strain_at_max_force", scene::Range{0.0, 1.0, true, false});  // (0, 1]
+    const double c_lim = lim.number("damping_Ns_per_m", 0.0, scene::Range::non_negative());
+    std::istringstream list(lim.text("muscles"));
+    std::string member;
+    while (list >> member) {
+      const auto it = pairs.find(member);
+      if (it == pairs.end()) lim.fail("muscles", "'" + member + "' is not a muscle of this file");
+      for (int i : it->second) {
+        const MuscleElement& e = model.muscles[i];
+        if (!(e.params.tendon_ratio > 0.0)) lim.fail("muscles", "'" + member + "' has no tendon (tendon_ratio 0)");
+        const double k_tendon = e.params.max_force_N / (strain * e.params.tendon_ratio * e.params.optimal_length_m);
+        model.strands.push_back({e.name + "_limit", e.origin, e.insertion, k_tendon, c_lim, e.params.max_length_m, true});
+      }
+    }
+    lim.finish();
+  }
+
   const scene::Params groups = root_p.child("groups");
   for (const std::string& name : groups.keys()) {
     std::istringstream list(groups.text(name));

@@ -74,7 +74,7 @@ struct JawModel {
   std::vector<Body> bodies;
   std::vector<MuscleElement> muscles;
   std::vector<muscle::Group> groups;  // functional groups and bilateral pairs, as muscle indices
-  std::vector<Strand> strands;        // membrane strands, then ligaments (tension_only)
+  std::vector<Strand> strands;        // membrane strands, then ligaments, then muscle length limits (tension_only)
   std::vector<PlaneConstraint> planes;
   std::vector<Hinge> hinges;
   Eigen::Vector3d gravity_m_per_s2{0.0, 0.0, -9.81};  // world frame (head upright)

@@ -39,7 +39,8 @@ struct SimOptions {
   Solver solver = Solver::kDantzig;
   // Bullet: sub-step bound; RK4: the step is split the same way. 0.5 ms is stable for the shipped tasks
   // (same trajectories as 0.25 ms); a muscle group switched from rest to 100 % at once (openers, hyoid
-  // elevators or depressors) needs ≤ 0.3 ms with Bullet's explicit force elements (bench_jaw_solver §3),
+  // elevators or depressors), or openers that slam the jaw into the closers' length limits, need ≤ 0.25-0.3 ms
+  // with Bullet's explicit force elements (bench_jaw_solver §3),
   // at half the speed; the implicit solver is stable to 20 ms.
   double max_substep_s = 0.5e-3;
   int iterations = 50;                 // Bullet solver iterations (PGS sweeps; MLCP fallback)
