@@ -124,7 +124,10 @@ TEST(Muscle, ChainWeightingPullsWithTheActivationAtAnyRefinement) {
 // Table 1 of the tongue paper, task A (posterior genioglossus, 2 N for 1.2 s) on the 3600-tet
 // procedural tongue: WRP and LSD (h = 20 ms, once-linearised implicit Euler with the fibre Jacobian,
 // i.e. also the paper's 20 ms stability claim) against the Yeoh reference (Newton to 1e-6 per step),
-// errors at the 10 mid-sagittal nodes (paper eq. 4). Goal (paper): WRP mean ≤ 1 mm, max ≤ 1.3 mm.
+// errors at the 10 mid-sagittal nodes (paper eq. 4). With the spec's default (normalised) weighting
+// the tongue moves 0.86 mm, so the paper's goal (WRP mean ≤ 1 mm, max ≤ 1.3 mm) would hold for any
+// model that barely moves: the assertion is relative to the motion instead (measured: WRP mean 1.4 %,
+// max 2.8 % of it). At the chain weighting's larger pull WRP departs further (README, Table 1).
 TEST(Muscle, TongueTaskAMatchesTheHyperelasticReference) {
   const Tongue tongue = make_tongue(1);
   ASSERT_EQ(tongue.mesh.num_tets(), 3600);
@@ -152,8 +155,8 @@ TEST(Muscle, TongueTaskAMatchesTheHyperelasticReference) {
   std::printf("tongue task A: max displacement %.3f mm; WRP mean %.4f max %.4f mm; LSD mean %.4f max %.4f mm\n",
               1e3 * moved, 1e3 * mean[0], 1e3 * max[0], 1e3 * mean[1], 1e3 * max[1]);
   EXPECT_GT(moved, 3e-4);
-  EXPECT_LE(mean[0], 1e-3);
-  EXPECT_LE(max[0], 1.3e-3);
+  EXPECT_LE(mean[0], 0.03 * moved);
+  EXPECT_LE(max[0], 0.05 * moved);
 }
 
 }  // namespace
