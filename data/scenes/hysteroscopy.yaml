@@ -43,6 +43,7 @@ components:
     domain_min_m: [-0.021, -0.021, -0.001]
     domain_max_m: [0.021, 0.021, 0.067]
     spacing_m: 0.002
+    rest_volume_m3: 3.12e-5             # the mesh's cavity at 0 Pa (31.2 mL with the canal); the default counts the domain's ellipsoid (63 mL)
     pump_pressure_Pa: 13332             # 100 mmHg
     outflow_open: 1.0
     inflow_open: 1.0
