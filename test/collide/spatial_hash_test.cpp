@@ -4,8 +4,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 #include <random>
 
+#include "tessera/collide/closest_point.hpp"
 #include "tessera/common/error.hpp"
 #include "tessera/mesh/generate.hpp"
 
@@ -259,14 +261,27 @@ TEST(SpatialHash, UterusAndPolypInvariantToTableSizeAndThreads) {
   std::vector<VertexTetContact> reference;
   SpatialHash::detect_brute_force(SpatialHashModel{}, objects, positions, &reference);
   ASSERT_GT(reference.size(), 5u);
+  int polyp_contacts = 0;
   for (const VertexTetContact& c : reference) {
     EXPECT_NE(c.vertex_object, c.tet_object);   // no self contacts
     if (c.vertex_object == 1) {
-      EXPECT_LT(c.depth_m, 0.002);   // 1 mm push + rim sag r²/(2ρ) ≈ 0.3 mm + plane estimate
+      // On this gently curved wall the estimate (host face plane, or closest adjacent boundary
+      // triangle) is the exact distance to the wall's boundary, found here over all its triangles.
+      const Eigen::Vector3d p = polyp.positions_m.col(c.vertex);
+      double exact = std::numeric_limits<double>::infinity();
+      for (int f = 0; f < tw.boundary_triangles.cols(); ++f)
+        exact = std::min(exact, (closest_point_on_triangle(p, wall.positions_m.col(tw.boundary_triangles(0, f)),
+                                                           wall.positions_m.col(tw.boundary_triangles(1, f)),
+                                                           wall.positions_m.col(tw.boundary_triangles(2, f))) -
+                                 p).norm());
+      EXPECT_NEAR(c.depth_m, exact, 1e-4) << "polyp vertex " << c.vertex;
+      EXPECT_LT(c.depth_m, 0.003);   // 1 mm push + the base's sag into the curved wall
+      ++polyp_contacts;
     }
   }
+  EXPECT_GT(polyp_contacts, 10);
   for (const int table : {0, 101, 100003})
-    for (const int threads : {1, 2}) {
+    for (const int threads : {1, 2, 3}) {
       for (const double cell_scale : {0.0, 0.25, 4.0}) {
         SpatialHashModel m;
         m.table_size = table;
@@ -279,6 +294,82 @@ TEST(SpatialHash, UterusAndPolypInvariantToTableSizeAndThreads) {
         expect_same_contacts(c, reference, "table " + std::to_string(table) + " threads " + std::to_string(threads));
       }
     }
+}
+
+// The benchmark's kind of scene (a wall with three polyps, 4 objects) deforming over a few updates:
+// 1, 2, 3 and 4 threads give the brute-force list, element for element, at every update.
+TEST(SpatialHash, DeformingWallWithPolypsSameForAnyThreadCount) {
+  const mesh::UterusSpec spec;
+  std::vector<mesh::TetMesh> meshes{mesh::make_uterus(spec)};
+  const mesh::UterusProfile profile(spec);
+  for (int p = 0; p < 3; ++p) {
+    const mesh::WallPoint at = profile.inner_wall(0.55 + 0.12 * p, 1.7 * p);
+    mesh::PolypSpec ps;
+    ps.base_center_m = at.position_m - 0.001 * at.normal;
+    ps.axis = at.normal;
+    meshes.push_back(mesh::make_polyp(ps));
+  }
+  std::vector<CollisionTopology> topo;
+  std::vector<Eigen::Matrix3Xd> x;
+  for (const mesh::TetMesh& m : meshes) topo.push_back(make_collision_topology(m.tets, m.num_nodes())), x.push_back(m.positions_m);
+  Objects objects;
+  Positions positions;
+  for (std::size_t i = 0; i < meshes.size(); ++i) objects.push_back(&topo[i]), positions.push_back(&x[i]);
+  std::vector<SpatialHash> hashes;
+  for (const int threads : {1, 2, 3, 4}) {
+    SpatialHashModel m;
+    m.num_threads = threads;
+    hashes.emplace_back(m);
+  }
+  long total = 0;
+  for (int step = 0; step < 4; ++step) {
+    for (std::size_t i = 0; i < x.size(); ++i)   // a 0.5 mm wave travelling over the scene
+      for (int c = 0; c < x[i].cols(); ++c)
+        x[i].col(c) = meshes[i].positions_m.col(c) +
+                      5e-4 * Eigen::Vector3d::Constant(std::sin(0.8 * step + 300.0 * meshes[i].positions_m(2, c)));
+    std::vector<VertexTetContact> reference;
+    SpatialHash::detect_brute_force(SpatialHashModel{}, objects, positions, &reference);
+    total += reference.size();
+    for (SpatialHash& h : hashes) {
+      std::vector<VertexTetContact> c;
+      h.detect(objects, positions, &c);
+      EXPECT_EQ(h.last_stats().threads, h.model().num_threads);
+      expect_same_contacts(c, reference, "step " + std::to_string(step) + " threads " +
+                                             std::to_string(h.model().num_threads));
+    }
+  }
+  EXPECT_GT(total, 4 * 30);
+}
+
+// A tet spanning more than 2²¹ cells is an Error naming it; a vertex far beyond every cell any tet
+// reaches (1e300 m) is clamped, finds nothing and corrupts nothing.
+TEST(SpatialHash, OversizedTetIsAnErrorAndFarVertexFindsNothing) {
+  const mesh::TetMesh box = mesh::make_box({0, 0, 0}, {1, 1, 1}, 2, 2, 2);
+  const CollisionTopology topo = make_collision_topology(box.tets, box.num_nodes());
+  SpatialHashModel fine;
+  fine.cell_size_m = 0.5 / 200.0;   // a 0.5 m tet spans 201³ > 2²¹ cells
+  SpatialHash hash(fine);
+  std::vector<VertexTetContact> c;
+  try {
+    hash.detect({&topo}, {&box.positions_m}, &c);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().field, "collision object 0");
+    EXPECT_EQ(e.context().element, 0);
+  }
+  const CollisionTopology points = make_collision_topology(Eigen::Matrix4Xi(4, 0), 3);
+  Eigen::Matrix3Xd p(3, 3);
+  p << 1e300, 0.3, -1e300,  //
+      -1e300, 0.2, 0.2,     //
+      0.1, 0.1, 1e300;
+  SpatialHash coarse;
+  coarse.detect({&topo, &points}, {&box.positions_m, &p}, &c);
+  ASSERT_EQ(c.size(), 1u);   // only the point at (0.3, 0.2, 0.1), inside one tet
+  EXPECT_EQ(c[0].vertex_object, 1);
+  EXPECT_EQ(c[0].vertex, 1);
+  std::vector<VertexTetContact> brute;
+  SpatialHash::detect_brute_force(SpatialHashModel{}, {&topo, &points}, {&box.positions_m, &p}, &brute);
+  expect_same_contacts(c, brute, "far points");
 }
 
 // Self-collision: one object made of two overlapping boxes (not connected) finds each box's nodes

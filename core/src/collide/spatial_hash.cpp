@@ -1,6 +1,7 @@
 #include "tessera/collide/spatial_hash.hpp"
 
 #include <omp.h>
+#include <time.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -16,53 +17,86 @@
 namespace tessera::collide {
 namespace {
 
-constexpr std::uint64_t kP1 = 73856093, kP2 = 19349663, kP3 = 83492791;
+constexpr std::uint32_t kP1 = 73856093, kP2 = 19349663, kP3 = 83492791;
 // A tet whose bounding box covers more cells than this is an Error (a cell size far too small for
-// the mesh, or an exploded element) rather than an unbounded table.
-constexpr long kMaxCellsPerTet = 1L << 22;
-// Below this many vertices (or tets) a pass runs on one thread: waking the team costs more than it saves.
-constexpr long kMinParallelItems = 512;
-// Cell indices must stay exact in 64-bit integers after the hash products.
+// the mesh, or an exploded element) rather than an unbounded pass. It also keeps every axis of a
+// tet's cell range under 2²¹ cells, so the 21-bit fields of cell_key() are distinct within it.
+constexpr long kMaxCellsPerTet = 1L << 21;
+// Below this many vertices plus tets an update runs on one thread: waking the team costs more than it saves.
+constexpr long kMinParallelItems = 1024;
+// Cell indices of tet boxes must stay exact in 64-bit integers; vertices beyond are clamped to it
+// (no tet reaches them, and the clamp keeps the double → integer conversion defined).
 constexpr double kMaxCellIndex = 1e12;
 
-// What pass 1 stores per tet: D⁻¹ and x0 (so the intersection test is one 3×3 product), the inflated
-// bounding box, and whether it is usable at all.
+// D⁻¹ (row-major) and x0 of a tet's barycentric test.
 struct TetFrame {
-  Eigen::Matrix3d D_inv;
-  Eigen::Vector3d x0;
-  bool valid = false;
+  double D_inv[9];
+  double x0[3];
 };
 
-TetFrame tet_frame(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
-                   const Eigen::Vector3d& x3, double degenerate_volume_ratio) {
-  TetFrame f;
-  f.x0 = x0;
-  Eigen::Matrix3d D;
-  D << x1 - x0, x2 - x0, x3 - x0;
-  const double longest = std::max({(x1 - x0).norm(), (x2 - x0).norm(), (x3 - x0).norm(), (x2 - x1).norm(),
-                                   (x3 - x1).norm(), (x3 - x2).norm()});
-  const double det = D.determinant();
-  if (!std::isfinite(det) || !(longest > 0.0) ||
-      std::abs(det) < degenerate_volume_ratio * longest * longest * longest)
-    return f;
-  f.D_inv = D.inverse();
-  f.valid = std::isfinite(f.D_inv.sum());
-  return f;
+double thread_cpu_s() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-Eigen::Vector4d lambda_of(const TetFrame& f, const Eigen::Vector3d& p) {
-  const Eigen::Vector3d l = f.D_inv * (p - f.x0);
-  return {1.0 - l.sum(), l.x(), l.y(), l.z()};
+// D⁻¹ and x0 of the barycentric test; false for a degenerate tet: |det D| < ratio · (longest edge)³
+// or a non-finite inverse.
+bool tet_frame(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
+               const Eigen::Vector3d& x3, double degenerate_volume_ratio, TetFrame* t) {
+  Eigen::Matrix3d D;
+  D << x1 - x0, x2 - x0, x3 - x0;
+  const double longest2 = std::max({D.col(0).squaredNorm(), D.col(1).squaredNorm(), D.col(2).squaredNorm(),
+                                    (x2 - x1).squaredNorm(), (x3 - x1).squaredNorm(), (x3 - x2).squaredNorm()});
+  Eigen::Matrix3d D_inv;
+  double det = 0.0;
+  bool invertible = false;
+  D.computeInverseAndDetWithCheck(D_inv, det, invertible, 0.0);
+  if (!invertible || !std::isfinite(det) || !(longest2 > 0.0) ||
+      std::abs(det) < degenerate_volume_ratio * longest2 * std::sqrt(longest2) || !std::isfinite(D_inv.sum()))
+    return false;
+  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(t->D_inv) = D_inv;
+  Eigen::Map<Eigen::Vector3d>(t->x0) = x0;
+  return true;
+}
+
+// λ0..λ3 of p; the one evaluation both the hashed and the brute-force detector use.
+Eigen::Vector4d lambda_of(const TetFrame& t, const double* p) {
+  const double d0 = p[0] - t.x0[0], d1 = p[1] - t.x0[1], d2 = p[2] - t.x0[2];
+  const double l1 = t.D_inv[0] * d0 + t.D_inv[1] * d1 + t.D_inv[2] * d2;
+  const double l2 = t.D_inv[3] * d0 + t.D_inv[4] * d1 + t.D_inv[5] * d2;
+  const double l3 = t.D_inv[6] * d0 + t.D_inv[7] * d1 + t.D_inv[8] * d2;
+  return {1.0 - l1 - l2 - l3, l1, l2, l3};
 }
 
 bool inside(const Eigen::Vector4d& lambda, double tolerance) { return lambda.minCoeff() >= -tolerance; }
 
-std::int64_t cell_index(double x, double inv_l) { return static_cast<std::int64_t>(std::floor(x * inv_l)); }
+// ⌊v⌋ for |v| < 2⁶³ without a libm call (the x86-64 baseline has no SSE4.1 rounding instruction).
+std::int64_t floor_to_int(double v) {
+  const auto t = static_cast<std::int64_t>(v);
+  return t - (static_cast<double>(t) > v);
+}
 
-int hash_cell(std::int64_t i, std::int64_t j, std::int64_t k, int n) {
-  const std::uint64_t h = (static_cast<std::uint64_t>(i) * kP1) ^ (static_cast<std::uint64_t>(j) * kP2) ^
-                          (static_cast<std::uint64_t>(k) * kP3);
-  return static_cast<int>(h % static_cast<std::uint64_t>(n));
+std::uint32_t hash_key(std::int64_t i, std::int64_t j, std::int64_t k) {
+  return (static_cast<std::uint32_t>(i) * kP1) ^ (static_cast<std::uint32_t>(j) * kP2) ^
+         (static_cast<std::uint32_t>(k) * kP3);
+}
+
+// The cell's indices modulo 2²¹, packed: equal keys within one tet's cell range mean the same cell.
+std::uint64_t cell_key(std::int64_t i, std::int64_t j, std::int64_t k) {
+  constexpr std::uint64_t mask = (std::uint64_t{1} << 21) - 1;
+  return ((static_cast<std::uint64_t>(i) & mask) << 42) | ((static_cast<std::uint64_t>(j) & mask) << 21) |
+         (static_cast<std::uint64_t>(k) & mask);
+}
+
+// h mod n by two multiplications instead of a division (Lemire, Kaser, Kurz, "Faster remainder by
+// direct computation", Software: Practice and Experience 49(6), 2019, eq. 2 / algorithm 1): with
+// M = ⌊(2⁶⁴ − 1) / n⌋ + 1, h mod n = ⌊((M h) mod 2⁶⁴) · n / 2⁶⁴⌋ for every 32-bit h and n. A division
+// costs 14–46 cycles on the development machine's Zen 1 and runs once per (tet, cell) pair; written
+// here because the packaged fast-division library (libdivide 3.0, Debian 12) gives quotients only.
+std::uint32_t fast_mod(std::uint32_t h, std::uint64_t M, std::uint32_t n) {
+  const std::uint64_t low = M * h;
+  return static_cast<std::uint32_t>((static_cast<unsigned __int128>(low) * n) >> 64);
 }
 
 // Outward unit normal of boundary triangle f of `topo` (pointing away from the owner tet's opposite
@@ -111,6 +145,14 @@ void penetration(const CollisionTopology& topo, const Eigen::Matrix3Xd& x, int t
   for (int f = 0; f < topo.boundary_triangles.cols(); ++f) try_triangle(f);
 }
 
+// The brute-force order: vertex (object, index), then tet (object, index).
+bool contact_order(const VertexTetContact& a, const VertexTetContact& b) {
+  if (a.vertex_object != b.vertex_object) return a.vertex_object < b.vertex_object;
+  if (a.vertex != b.vertex) return a.vertex < b.vertex;
+  if (a.tet_object != b.tet_object) return a.tet_object < b.tet_object;
+  return a.tet < b.tet;
+}
+
 bool uses_node(const CollisionTopology& topo, int tet, int node) {
   return (topo.tets.col(tet).array() == node).any();
 }
@@ -130,25 +172,6 @@ void check_inputs(const std::vector<const CollisionTopology*>& objects,
                   {"", 0, field, -1});
     for (int i = 0; i < x.cols(); ++i)
       if (!x.col(i).allFinite()) throw Error("non-finite node position", {"", 0, field, i});
-  }
-}
-
-// Per-tet frames of all objects, global tet ids in object order.
-void build_frames(const SpatialHashModel& model, const std::vector<const CollisionTopology*>& objects,
-                  const std::vector<const Eigen::Matrix3Xd*>& positions_m, std::vector<int>* offset,
-                  std::vector<TetFrame>* frames) {
-  offset->assign(objects.size() + 1, 0);
-  for (std::size_t o = 0; o < objects.size(); ++o) (*offset)[o + 1] = (*offset)[o] + objects[o]->tets.cols();
-  frames->resize(offset->back());
-  for (std::size_t o = 0; o < objects.size(); ++o) {
-    const CollisionTopology& topo = *objects[o];
-    const Eigen::Matrix3Xd& x = *positions_m[o];
-    const int n = static_cast<int>(topo.tets.cols());
-#pragma omp parallel for schedule(static) if (n >= kMinParallelItems) \
-    num_threads(model.num_threads > 0 ? model.num_threads : omp_get_max_threads())
-    for (int t = 0; t < n; ++t)
-      (*frames)[(*offset)[o] + t] = tet_frame(x.col(topo.tets(0, t)), x.col(topo.tets(1, t)), x.col(topo.tets(2, t)),
-                                              x.col(topo.tets(3, t)), model.degenerate_volume_ratio);
   }
 }
 
@@ -219,9 +242,9 @@ CollisionTopology make_collision_topology(const Eigen::Matrix4Xi& tets, int num_
 bool barycentric_coordinates(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
                              const Eigen::Vector3d& x3, const Eigen::Vector3d& p, double degenerate_volume_ratio,
                              Eigen::Vector4d* lambda) {
-  const TetFrame f = tet_frame(x0, x1, x2, x3, degenerate_volume_ratio);
-  if (!f.valid) return false;
-  *lambda = lambda_of(f, p);
+  TetFrame t;
+  if (!tet_frame(x0, x1, x2, x3, degenerate_volume_ratio, &t)) return false;
+  *lambda = lambda_of(t, p.data());
   return true;
 }
 
@@ -239,15 +262,24 @@ SpatialHash::SpatialHash(SpatialHashModel model) : model_(model) {
 void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
                          const std::vector<const Eigen::Matrix3Xd*>& positions_m,
                          std::vector<VertexTetContact>* contacts) {
+  const double wall0 = omp_get_wtime(), cpu0 = thread_cpu_s();
   check_inputs(objects, positions_m);
   contacts->clear();
+  const int num_objects = static_cast<int>(objects.size());
+  object_tet_offset_.assign(num_objects + 1, 0);
+  object_vertex_offset_.assign(num_objects + 1, 0);
+  for (int o = 0; o < num_objects; ++o) {
+    object_tet_offset_[o + 1] = object_tet_offset_[o] + static_cast<int>(objects[o]->tets.cols());
+    object_vertex_offset_[o + 1] = object_vertex_offset_[o] + objects[o]->num_nodes;
+  }
+  const long num_tets = object_tet_offset_.back(), num_vertices = object_vertex_offset_.back();
   if (cell_size_m_ == 0.0) {
     cell_size_m_ = model_.cell_size_m;
     if (cell_size_m_ == 0.0) {
       // Teschner et al. 2003, §5: the cell size that performs best is the mean edge length.
       double sum = 0.0;
       long count = 0;
-      for (std::size_t o = 0; o < objects.size(); ++o)
+      for (int o = 0; o < num_objects; ++o)
         for (int t = 0; t < objects[o]->tets.cols(); ++t)
           for (int a = 0; a < 4; ++a)
             for (int b = a + 1; b < 4; ++b, ++count)
@@ -255,108 +287,233 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       cell_size_m_ = count > 0 && sum > 0 ? sum / count : 1.0;
     }
   }
-  long num_vertices = 0, num_tets = 0;
-  for (const CollisionTopology* topo : objects) num_vertices += topo->num_nodes, num_tets += topo->tets.cols();
-  if (table_size_ == 0)
+  if (table_size_ == 0) {
     table_size_ = model_.table_size > 0 ? model_.table_size
                                         : next_prime(static_cast<int>(std::max(2L, 2 * (num_vertices + num_tets))));
+    table_size_inverse_ = ~std::uint64_t{0} / static_cast<std::uint32_t>(table_size_) + 1;
+  }
+  const int n = table_size_;
+  const std::uint64_t M = table_size_inverse_;
   const double inv_l = 1.0 / cell_size_m_;
-  const int threads = model_.num_threads > 0 ? model_.num_threads : omp_get_max_threads();
+  const double margin_scale = 4.0 * model_.barycentric_tolerance + 1e-6;
+  const double tolerance = model_.barycentric_tolerance;
+  const double degenerate_ratio = model_.degenerate_volume_ratio;
+  const int threads = num_vertices + num_tets < kMinParallelItems ? 1
+                      : model_.num_threads > 0                    ? model_.num_threads
+                                                                  : omp_get_max_threads();
+  vertex_bucket_.resize(num_vertices);
+  vertices_.resize(num_vertices);
+  bucket_begin_.resize(n + 1);
+  if (static_cast<int>(workers_.size()) < threads) workers_.resize(threads);
+  stats_ = SpatialHashStats{};
+  stats_.wall_s[0] = omp_get_wtime() - wall0;
+  stats_.max_thread_cpu_s[0] = stats_.sum_thread_cpu_s[0] = thread_cpu_s() - cpu0;
+  double wall_mark[3] = {};
+  int team = 1;
 
-  // Pass 1: tet frames (parallel, independent per tet), then table insertion (serial).
-  std::vector<TetFrame> frames;
-  build_frames(model_, objects, positions_m, &object_tet_offset_, &frames);
-  tet_box_.resize(frames.size());
-  std::vector<std::int64_t>& pairs = pairs_;
-  pairs.clear();
-  last_tet_.assign(table_size_, -1);
-  for (std::size_t o = 0; o < objects.size(); ++o) {
-    const CollisionTopology& topo = *objects[o];
-    const Eigen::Matrix3Xd& x = *positions_m[o];
-    for (int t = 0; t < topo.tets.cols(); ++t) {
-      const int g = object_tet_offset_[o] + t;
-      if (!frames[g].valid) continue;
-      Eigen::Vector3d lo = x.col(topo.tets(0, t)), hi = lo;
-      for (int a = 1; a < 4; ++a) lo = lo.cwiseMin(x.col(topo.tets(a, t))), hi = hi.cwiseMax(x.col(topo.tets(a, t)));
-      // Inflate so every point the λ ≥ −tol test accepts is inside: such a point is within
-      // 4 tol (box extent) of the box, plus a rounding allowance of 1e-6 of the extent.
-      const double margin = (4.0 * model_.barycentric_tolerance + 1e-6) * (hi - lo).maxCoeff();
-      lo.array() -= margin;
-      hi.array() += margin;
-      tet_box_[g] << lo, hi;
-      for (int a = 0; a < 3; ++a)
-        if (std::abs(lo[a] * inv_l) > kMaxCellIndex || std::abs(hi[a] * inv_l) > kMaxCellIndex)
-          throw Error("tet lies too far from the origin for hash cell size " + std::to_string(cell_size_m_) + " m",
-                      {"", 0, "collision object " + std::to_string(o), t});
-      const std::int64_t i0 = cell_index(lo.x(), inv_l), i1 = cell_index(hi.x(), inv_l);
-      const std::int64_t j0 = cell_index(lo.y(), inv_l), j1 = cell_index(hi.y(), inv_l);
-      const std::int64_t k0 = cell_index(lo.z(), inv_l), k1 = cell_index(hi.z(), inv_l);
-      if ((i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1) > kMaxCellsPerTet)
-        throw Error("tet covers more than " + std::to_string(kMaxCellsPerTet) + " hash cells of " +
-                        std::to_string(cell_size_m_) + " m",
-                    {"", 0, "collision object " + std::to_string(o), t});
-      for (std::int64_t i = i0; i <= i1; ++i)
-        for (std::int64_t j = j0; j <= j1; ++j)
-          for (std::int64_t k = k0; k <= k1; ++k) {
-            const int b = hash_cell(i, j, k, table_size_);
-            if (last_tet_[b] == g) continue;   // two cells of this tet share a bucket
-            last_tet_[b] = g;
-            pairs.push_back((static_cast<std::int64_t>(b) << 32) | g);
-          }
-    }
-  }
-  bucket_begin_.assign(table_size_ + 1, 0);
-  for (const std::int64_t p : pairs) ++bucket_begin_[(p >> 32) + 1];
-  for (int b = 0; b < table_size_; ++b) bucket_begin_[b + 1] += bucket_begin_[b];
-  bucket_entries_.resize(pairs.size());
-  {
-    std::vector<int> fill(bucket_begin_.begin(), bucket_begin_.end() - 1);
-    for (const std::int64_t p : pairs) bucket_entries_[fill[p >> 32]++] = static_cast<int>(p & 0xffffffff);
-  }
-  std::vector<int> tet_object(frames.size());
-  for (std::size_t o = 0; o < objects.size(); ++o)
-    std::fill(tet_object.begin() + object_tet_offset_[o], tet_object.begin() + object_tet_offset_[o + 1],
-              static_cast<int>(o));
-  std::vector<long> vertex_offset(objects.size() + 1, 0);
-  for (std::size_t o = 0; o < objects.size(); ++o) vertex_offset[o + 1] = vertex_offset[o] + objects[o]->num_nodes;
-
-  // Pass 2: intersection tests, read-only on the table; equal contiguous vertex ranges per thread.
-  thread_contacts_.resize(threads);
-#pragma omp parallel num_threads(threads) if (num_vertices >= kMinParallelItems)
+#pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
-    std::vector<VertexTetContact>& mine = thread_contacts_[tid];
-    mine.clear();
-    const long begin = num_vertices * tid / nt, end = num_vertices * (tid + 1) / nt;
-    std::size_t o = std::upper_bound(vertex_offset.begin(), vertex_offset.end(), begin) - vertex_offset.begin() - 1;
-    for (long gv = begin; gv < end; ++gv) {
-      while (gv >= vertex_offset[o + 1]) ++o;
-      const int v = static_cast<int>(gv - vertex_offset[o]);
-      const Eigen::Vector3d p = positions_m[o]->col(v);
-      const int b = hash_cell(cell_index(p.x(), inv_l), cell_index(p.y(), inv_l), cell_index(p.z(), inv_l), table_size_);
-      for (int e = bucket_begin_[b]; e < bucket_begin_[b + 1]; ++e) {
-        const int g = bucket_entries_[e];
-        const Eigen::Matrix<double, 3, 2>& box = tet_box_[g];
-        if ((p.array() < box.col(0).array()).any() || (p.array() > box.col(1).array()).any()) continue;
-        const int to = tet_object[g], t = g - object_tet_offset_[to];
-        if (to == static_cast<int>(o) && (!objects[o]->self_collision || uses_node(*objects[o], t, v))) continue;
-        const Eigen::Vector4d lambda = lambda_of(frames[g], p);
-        if (!inside(lambda, model_.barycentric_tolerance)) continue;
-        VertexTetContact c;
-        c.vertex_object = static_cast<int>(o);
-        c.vertex = v;
-        c.tet_object = to;
-        c.tet = t;
-        c.barycentric = lambda;
-        penetration(*objects[to], *positions_m[to], t, p, &c);
-        mine.push_back(c);
+    Worker& w = workers_[tid];
+    double cpu_mark = thread_cpu_s();
+    auto end_phase = [&](int phase) {
+      const double now = thread_cpu_s();
+      w.cpu_s[phase] = now - cpu_mark;
+      cpu_mark = now;
+    };
+    auto object_of = [](const std::vector<int>& offset, long global) {
+      return static_cast<int>(std::upper_bound(offset.begin(), offset.end(), global) - offset.begin()) - 1;
+    };
+
+    // Phase 1, vertex hashing: this thread's contiguous range of global vertices.
+    w.bucket_count.assign(n, 0);
+    const long v_begin = num_vertices * tid / nt, v_end = num_vertices * (tid + 1) / nt;
+    {
+      int o = object_of(object_vertex_offset_, v_begin);
+      for (long gv = v_begin; gv < v_end; ++gv) {
+        while (gv >= object_vertex_offset_[o + 1]) ++o;
+        const double* p = positions_m[o]->col(gv - object_vertex_offset_[o]).data();
+        // A vertex beyond the cells any tet may reach (checked below) is clamped to them: no tet
+        // holds it, and the clamp keeps the conversion to an integer defined.
+        std::int64_t c[3];
+        for (int a = 0; a < 3; ++a)
+          c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, p[a] * inv_l)));
+        const std::uint32_t b = fast_mod(hash_key(c[0], c[1], c[2]), M, n);
+        vertex_bucket_[gv] = b;
+        ++w.bucket_count[b];
       }
     }
+    end_phase(1);
+#pragma omp barrier
+    if (tid == 0) wall_mark[0] = omp_get_wtime(), team = nt;
+
+    // Phase 2, table: bucket b holds thread 0's vertices in b, then thread 1's, …, i.e. increasing
+    // global index. Buckets are split among the threads for the prefix sum over (bucket, thread);
+    // each thread then scatters its own vertices.
+    {
+      const int b_begin = static_cast<int>(static_cast<long>(n) * tid / nt);
+      const int b_end = static_cast<int>(static_cast<long>(n) * (tid + 1) / nt);
+      long sum = 0;
+      for (int b = b_begin; b < b_end; ++b)
+        for (int k = 0; k < nt; ++k) sum += workers_[k].bucket_count[b];
+      w.bucket_sum = sum;
+#pragma omp barrier
+      long at = 0;
+      for (int k = 0; k < tid; ++k) at += workers_[k].bucket_sum;
+      for (int b = b_begin; b < b_end; ++b) {
+        bucket_begin_[b] = static_cast<int>(at);
+        for (int k = 0; k < nt; ++k) {
+          int& count = workers_[k].bucket_count[b];
+          const int c = count;
+          count = static_cast<int>(at);
+          at += c;
+        }
+      }
+      if (tid == nt - 1) bucket_begin_[n] = static_cast<int>(at);
+#pragma omp barrier
+      int o = object_of(object_vertex_offset_, v_begin);
+      for (long gv = v_begin; gv < v_end; ++gv) {
+        while (gv >= object_vertex_offset_[o + 1]) ++o;
+        const double* p = positions_m[o]->col(gv - object_vertex_offset_[o]).data();
+        detail::HashedVertex& h = vertices_[w.bucket_count[vertex_bucket_[gv]]++];
+        std::int64_t c[3];
+        for (int a = 0; a < 3; ++a) {
+          h.x[a] = p[a];
+          c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, p[a] * inv_l)));
+        }
+        h.cell = cell_key(c[0], c[1], c[2]);
+        h.vertex = static_cast<int>(gv);
+      }
+    }
+    end_phase(2);
+#pragma omp barrier
+    if (tid == 0) wall_mark[1] = omp_get_wtime();
+
+    // Phase 3, tet pass: this thread's contiguous range of global tets.
+    w.contacts.clear();
+    w.error_tet = -1;
+    w.tet_cells = w.bucket_vertices = w.box_tests = w.barycentric_tests = 0;
+    {
+      const long t_begin = num_tets * tid / nt, t_end = num_tets * (tid + 1) / nt;
+      long tet_cells = 0, bucket_vertices = 0, box_tests = 0, barycentric_tests = 0;
+      const detail::HashedVertex* table = vertices_.data();
+      const int* begin_of = bucket_begin_.data();
+      int o = object_of(object_tet_offset_, t_begin);
+      for (long g = t_begin; g < t_end; ++g) {
+        while (g >= object_tet_offset_[o + 1]) ++o;
+        const CollisionTopology& topo = *objects[o];
+        const Eigen::Matrix3Xd& x = *positions_m[o];
+        const int t = static_cast<int>(g - object_tet_offset_[o]);
+        const int n0 = topo.tets(0, t), n1 = topo.tets(1, t), n2 = topo.tets(2, t), n3 = topo.tets(3, t);
+        const Eigen::Vector3d x0 = x.col(n0), x1 = x.col(n1), x2 = x.col(n2), x3 = x.col(n3);
+        Eigen::Vector3d lo = x0.cwiseMin(x1).cwiseMin(x2.cwiseMin(x3)), hi = x0.cwiseMax(x1).cwiseMax(x2.cwiseMax(x3));
+        // Inflate so every point the λ ≥ −tol test accepts is inside: such a point is within
+        // 4 tol (box extent) of the box, plus a rounding allowance of 1e-6 of the extent.
+        const double margin = margin_scale * (hi - lo).maxCoeff();
+        lo.array() -= margin;
+        hi.array() += margin;
+        TetFrame frame;
+        int frame_state = 0;   // 0: not formed yet, 1: valid, −1: degenerate
+        if (std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()) * inv_l > kMaxCellIndex) {
+          if (!tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame)) continue;   // never holds a vertex
+          w.error_tet = g;
+          w.error = "tet lies too far from the origin for hash cell size " + std::to_string(cell_size_m_) + " m";
+          break;
+        }
+        const std::int64_t i0 = floor_to_int(lo.x() * inv_l), i1 = floor_to_int(hi.x() * inv_l);
+        const std::int64_t j0 = floor_to_int(lo.y() * inv_l), j1 = floor_to_int(hi.y() * inv_l);
+        const std::int64_t k0 = floor_to_int(lo.z() * inv_l), k1 = floor_to_int(hi.z() * inv_l);
+        if ((i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1) > kMaxCellsPerTet) {
+          if (!tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame)) continue;
+          w.error_tet = g;
+          w.error = "tet covers more than " + std::to_string(kMaxCellsPerTet) + " hash cells of " +
+                    std::to_string(cell_size_m_) + " m";
+          break;
+        }
+        // A tet's own nodes (global indices) are never tested; with self-collision off, no vertex of its object.
+        const int vo = object_vertex_offset_[o];
+        const int own_begin = topo.self_collision ? vo + n0 : vo;
+        const int own_end = topo.self_collision ? own_begin + 1 : object_vertex_offset_[o + 1];
+        tet_cells += (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1);
+        auto test_cells = [&] {
+          for (std::int64_t i = i0; i <= i1; ++i)
+            for (std::int64_t j = j0; j <= j1; ++j) {
+              const std::uint32_t hij = hash_key(i, j, 0);
+              const std::uint64_t key_ij = cell_key(i, j, 0);
+              for (std::int64_t k = k0; k <= k1; ++k) {
+                const std::uint32_t b = fast_mod(hij ^ (static_cast<std::uint32_t>(k) * kP3), M, n);
+                const std::uint64_t key = key_ij | (static_cast<std::uint64_t>(k) & ((std::uint64_t{1} << 21) - 1));
+                const int e_end = begin_of[b + 1];
+                bucket_vertices += e_end - begin_of[b];
+                for (int e = begin_of[b]; e < e_end; ++e) {
+                  const detail::HashedVertex& v = table[e];
+                  if (v.cell != key) continue;   // another cell in this bucket
+                  ++box_tests;
+                  if ((v.x[0] < lo.x()) | (v.x[0] > hi.x()) | (v.x[1] < lo.y()) | (v.x[1] > hi.y()) |
+                      (v.x[2] < lo.z()) | (v.x[2] > hi.z()))
+                    continue;
+                  if ((v.vertex >= own_begin && v.vertex < own_end) || v.vertex == vo + n1 || v.vertex == vo + n2 ||
+                      v.vertex == vo + n3)
+                    continue;
+                  if (frame_state == 0) frame_state = tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame) ? 1 : -1;
+                  if (frame_state < 0) return;   // a degenerate tet holds no vertex
+                  ++barycentric_tests;
+                  const Eigen::Vector4d lambda = lambda_of(frame, v.x);
+                  if (!inside(lambda, tolerance)) continue;
+                  VertexTetContact c;
+                  c.vertex_object = object_of(object_vertex_offset_, v.vertex);
+                  c.vertex = v.vertex - object_vertex_offset_[c.vertex_object];
+                  c.tet_object = o;
+                  c.tet = t;
+                  c.barycentric = lambda;
+                  penetration(topo, x, t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
+                  w.contacts.push_back(c);
+                }
+              }
+            }
+        };
+        test_cells();
+      }
+      w.tet_cells = tet_cells;
+      w.bucket_vertices = bucket_vertices;
+      w.box_tests = box_tests;
+      w.barycentric_tests = barycentric_tests;
+      std::sort(w.contacts.begin(), w.contacts.end(), contact_order);
+    }
+    end_phase(3);
   }
-  for (std::vector<VertexTetContact>& part : thread_contacts_) {
-    contacts->insert(contacts->end(), part.begin(), part.end());
-    part.clear();   // a later serial step runs only thread 0
+  wall_mark[2] = omp_get_wtime();
+
+  // Phase 4: the first error (lowest tet), else the sorted lists merged.
+  const double cpu4 = thread_cpu_s();
+  for (int k = 0; k < team; ++k)
+    if (workers_[k].error_tet >= 0) {
+      const long g = workers_[k].error_tet;
+      const int o = static_cast<int>(std::upper_bound(object_tet_offset_.begin(), object_tet_offset_.end(), g) -
+                                     object_tet_offset_.begin()) - 1;
+      throw Error(workers_[k].error, {"", 0, "collision object " + std::to_string(o), g - object_tet_offset_[o]});
+    }
+  for (int k = 0; k < team; ++k) {
+    merged_.swap(*contacts);
+    contacts->resize(merged_.size() + workers_[k].contacts.size());
+    std::merge(merged_.begin(), merged_.end(), workers_[k].contacts.begin(), workers_[k].contacts.end(),
+               contacts->begin(), contact_order);
+    stats_.tet_cells += workers_[k].tet_cells;
+    stats_.bucket_vertices += workers_[k].bucket_vertices;
+    stats_.box_tests += workers_[k].box_tests;
+    stats_.barycentric_tests += workers_[k].barycentric_tests;
+    for (int phase = 1; phase <= 3; ++phase) {
+      stats_.max_thread_cpu_s[phase] = std::max(stats_.max_thread_cpu_s[phase], workers_[k].cpu_s[phase]);
+      stats_.sum_thread_cpu_s[phase] += workers_[k].cpu_s[phase];
+    }
   }
+  stats_.threads = team;
+  const double wall4 = omp_get_wtime();
+  stats_.wall_s[1] = wall_mark[0] - (wall0 + stats_.wall_s[0]);
+  stats_.wall_s[2] = wall_mark[1] - wall_mark[0];
+  stats_.wall_s[3] = wall_mark[2] - wall_mark[1];
+  stats_.wall_s[4] = wall4 - wall_mark[2];
+  stats_.max_thread_cpu_s[4] = stats_.sum_thread_cpu_s[4] = thread_cpu_s() - cpu4;
 }
 
 void SpatialHash::detect_brute_force(const SpatialHashModel& model, const std::vector<const CollisionTopology*>& objects,
@@ -364,18 +521,25 @@ void SpatialHash::detect_brute_force(const SpatialHashModel& model, const std::v
                                      std::vector<VertexTetContact>* contacts) {
   check_inputs(objects, positions_m);
   contacts->clear();
-  std::vector<int> offset;
-  std::vector<TetFrame> frames;
-  build_frames(model, objects, positions_m, &offset, &frames);
+  std::vector<std::vector<TetFrame>> frames(objects.size());
+  std::vector<std::vector<char>> valid(objects.size());
+  for (std::size_t o = 0; o < objects.size(); ++o) {
+    const Eigen::Matrix4Xi& tets = objects[o]->tets;
+    const Eigen::Matrix3Xd& x = *positions_m[o];
+    frames[o].resize(tets.cols());
+    valid[o].resize(tets.cols());
+    for (int t = 0; t < tets.cols(); ++t)
+      valid[o][t] = tet_frame(x.col(tets(0, t)), x.col(tets(1, t)), x.col(tets(2, t)), x.col(tets(3, t)),
+                              model.degenerate_volume_ratio, &frames[o][t]);
+  }
   for (std::size_t o = 0; o < objects.size(); ++o)
     for (int v = 0; v < objects[o]->num_nodes; ++v) {
       const Eigen::Vector3d p = positions_m[o]->col(v);
       for (std::size_t to = 0; to < objects.size(); ++to)
         for (int t = 0; t < objects[to]->tets.cols(); ++t) {
           if (to == o && (!objects[o]->self_collision || uses_node(*objects[o], t, v))) continue;
-          const TetFrame& f = frames[offset[to] + t];
-          if (!f.valid) continue;
-          const Eigen::Vector4d lambda = lambda_of(f, p);
+          if (!valid[to][t]) continue;
+          const Eigen::Vector4d lambda = lambda_of(frames[to][t], p.data());
           if (!inside(lambda, model.barycentric_tolerance)) continue;
           VertexTetContact c;
           c.vertex_object = static_cast<int>(o);

@@ -3,17 +3,26 @@
 // VMV 2003), as used by the hysteroscopy simulator of "A Flexible Framework for Highly-Modular
 // Surgical Simulation Systems" (ISBMS 2006, §4).
 //
-// Every step: (1) serial hashing pass — each tetrahedron is entered into the 1D table bucket of
-// every grid cell its bounding box overlaps, with the cell (i, j, k) = ⌊x / l⌋ hashed as
-//     H(i, j, k) = [(i p1) xor (j p2) xor (k p3)] mod n,  p1 = 73856093, p2 = 19349663, p3 = 83492791
-// (Teschner et al. 2003, §4.2); (2) parallel intersection pass (OpenMP, vertices split into equal
-// contiguous ranges, per-thread contact buffers concatenated in vertex order) — each vertex fetches
-// the tets of its cell's bucket and tests itself against each with barycentric coordinates
-//     (λ1, λ2, λ3)ᵀ = D⁻¹ (p − x0),  D = [x1 − x0, x2 − x0, x3 − x0],  λ0 = 1 − λ1 − λ2 − λ3,
-// inside iff every λ_k ≥ −tolerance (Teschner et al. 2003, §4.3). Hash collisions only add tests,
-// never misses. A vertex is not tested against the tets of its own object that use it (so a
-// conforming mesh shows no contacts with itself); the contact set is the same for any table size and
-// thread count, in the same order.
+// One update (detect()) follows Teschner et al. 2003, §4: every vertex of every object is entered into
+// a 1D table by its grid cell, then every tetrahedron checks the vertices of the cells its bounding
+// box overlaps:
+//  1. vertex hashing — cell (i, j, k) = ⌊x / l⌋ of each vertex, hashed as
+//         H(i, j, k) = [(i p1) xor (j p2) xor (k p3)] mod n,  p1 = 73856093, p2 = 19349663, p3 = 83492791
+//     (§4.2; products in 32-bit unsigned arithmetic, n a prime), the vertices then sorted by bucket
+//     with a counting sort into one flat array (positions and cells packed for the tet pass);
+//  2. tet pass — each tet's inflated bounding box and every cell it overlaps; each vertex of that
+//     cell's bucket that lies in that very cell (hash collisions dropped by one integer compare of
+//     packed cell indices, which also visits a vertex at most once per tet) and inside the box is
+//     tested with barycentric
+//     coordinates
+//         (λ1, λ2, λ3)ᵀ = D⁻¹ (p − x0),  D = [x1 − x0, x2 − x0, x3 − x0],  λ0 = 1 − λ1 − λ2 − λ3,
+//     inside iff every λ_k ≥ −tolerance (§4.3); D⁻¹ is formed only for tets that get such a vertex.
+// Both passes run on OpenMP threads in equal contiguous ranges (of vertices, of tets). The paper keeps
+// the hashing serial; here per-thread bucket counts, summed in thread order, give the same table for
+// any thread count. Each thread sorts its contacts, and the sorted lists are merged, so the contact
+// list is the brute-force one — ordered by vertex (object, index), then tet (object, index) — for any
+// cell size, table size and thread count. A vertex is not tested against the tets of its own object
+// that use it (so a conforming mesh shows no contacts with itself).
 //
 // Penetration estimate per contact (the framework paper's fallback of §4.3; Heidelberger et al. 2004's
 // consistent depth is not used): if the host tet owns boundary faces, the depth is the smallest
@@ -24,6 +33,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace tessera::collide {
@@ -53,7 +63,21 @@ struct SpatialHashModel {
   int table_size = 0;                     // n; 0: the smallest prime ≥ 2 (vertices + tets)
   double barycentric_tolerance = 1e-12;   // inside iff every λ_k ≥ −tolerance
   double degenerate_volume_ratio = 1e-9;  // tets with |det D| < ratio · (longest edge)³ are skipped
-  int num_threads = 0;                    // intersection pass; 0: OpenMP's default
+  int num_threads = 0;                    // 0: OpenMP's default
+};
+
+// What one detect() did, for benchmarks. Phases: 0 input check (serial), 1 vertex hashing, 2 table
+// (bucket prefix sums and scatter), 3 tet pass, 4 merge of the sorted contact lists (serial).
+struct SpatialHashStats {
+  static constexpr int kPhases = 5;
+  int threads = 0;                         // threads that ran the parallel phases
+  double wall_s[kPhases] = {};             // as seen by the calling thread
+  double max_thread_cpu_s[kPhases] = {};   // the busiest thread's CPU time: the phase's length on idle cores
+  double sum_thread_cpu_s[kPhases] = {};
+  long tet_cells = 0;                      // (tet, cell) pairs: buckets looked up
+  long bucket_vertices = 0;                // vertices found in those buckets
+  long box_tests = 0;                      // of those, in the tet's cell: checked against its box
+  long barycentric_tests = 0;              // of those, inside the box and not a node of the tet
 };
 
 // One vertex of one object found inside a tet of another (or the same) object.
@@ -74,6 +98,16 @@ bool barycentric_coordinates(const Eigen::Vector3d& x0, const Eigen::Vector3d& x
                              const Eigen::Vector3d& x3, const Eigen::Vector3d& p, double degenerate_volume_ratio,
                              Eigen::Vector4d* lambda);
 
+namespace detail {
+// A vertex as the tet pass reads it from the table: position, cell (indices modulo 2²¹, packed) and
+// global index (object offset + node).
+struct HashedVertex {
+  double x[3];
+  std::uint64_t cell;
+  int vertex;
+};
+}  // namespace detail
+
 // The detector: model plus the hash table it reuses between steps (the state).
 class SpatialHash {
  public:
@@ -93,21 +127,31 @@ class SpatialHash {
   const SpatialHashModel& model() const { return model_; }
   double cell_size_m() const { return cell_size_m_; }   // after the first detect()
   int table_size() const { return table_size_; }
+  const SpatialHashStats& last_stats() const { return stats_; }
 
  private:
+  // One OpenMP thread's share of an update, reused between updates (no allocation once warm).
+  struct alignas(64) Worker {
+    std::vector<int> bucket_count;   // per bucket: the thread's vertices in it; after the prefix sum, where they go
+    long bucket_sum = 0;             // vertices in this thread's bucket range (prefix sum)
+    long tet_cells = 0, bucket_vertices = 0, box_tests = 0, barycentric_tests = 0;
+    long error_tet = -1;             // first tet (global) this thread could not hash
+    std::string error;
+    double cpu_s[SpatialHashStats::kPhases] = {};
+    std::vector<VertexTetContact> contacts;
+  };
+
   SpatialHashModel model_;
   double cell_size_m_ = 0.0;
   int table_size_ = 0;
-  // Table as CSR: bucket b holds entries bucket_begin_[b] .. bucket_begin_[b + 1] of bucket_entries_
-  // (global tet ids: object_tet_offset_[o] + t).
-  std::vector<std::int64_t> pairs_;   // (bucket << 32 | global tet) of pass 1, in tet order
-  std::vector<int> last_tet_;         // per bucket: the tet entered last (skips repeat entries)
-  std::vector<int> bucket_begin_;
-  std::vector<int> bucket_entries_;
-  std::vector<int> object_tet_offset_;
-  std::vector<Eigen::Matrix<double, 3, 2>> tet_box_;   // inflated bounding box per tet: (min, max)
-  std::vector<char> tet_valid_;
-  std::vector<std::vector<VertexTetContact>> thread_contacts_;
+  std::uint64_t table_size_inverse_ = 0;   // ⌊(2⁶⁴ − 1) / n⌋ + 1, for the remainder by multiplication
+  std::vector<int> object_tet_offset_, object_vertex_offset_;
+  std::vector<std::uint32_t> vertex_bucket_;       // per global vertex
+  std::vector<int> bucket_begin_;                  // bucket b: vertices_[bucket_begin_[b] .. [b + 1])
+  std::vector<detail::HashedVertex> vertices_;     // sorted by bucket, then global index
+  std::vector<Worker> workers_;
+  std::vector<VertexTetContact> merged_;
+  SpatialHashStats stats_;
 };
 
 // Smallest prime ≥ n (n ≥ 2).
