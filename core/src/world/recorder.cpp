@@ -1,6 +1,7 @@
 #include "tessera/world/recorder.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <iomanip>
 
 #include "tessera/common/error.hpp"
@@ -28,6 +29,18 @@ Recorder::Recorder(const std::filesystem::path& output_dir, const Simulation& si
 }
 
 void Recorder::record(const Simulation& sim) {
+  const auto now = std::chrono::steady_clock::now();
+  if (rows_ == 0) {
+    first_record_ = now;
+  } else {
+    const double period_s = std::chrono::duration<double>(now - last_record_).count();
+    max_period_s_ = std::max(max_period_s_, period_s);
+    if (periods_s_.size() < kPeriods)
+      periods_s_.push_back(period_s);
+    else
+      periods_s_[(rows_ - 1) % kPeriods] = period_s;
+  }
+  last_record_ = now;
   csv_ << sim::ns_to_seconds(sim.now_ns());
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   ToolWrench w;
@@ -70,6 +83,18 @@ void Recorder::write_summary(long commands_accepted, long commands_rejected) con
       << "recorded_steps: " << rows_ << "\n"
       << "peak_tool_force_N: " << peak_force_N_ << "\n"
       << "tool_commands: {accepted: " << commands_accepted << ", rejected: " << commands_rejected << "}\n";
+  if (rows_ > 1) {
+    // The pace of the recorded (wrench) steps on the wall clock; jitter is |period − mean period|,
+    // the deviation from the nominal period when the loop keeps its pace.
+    const double mean_s = std::chrono::duration<double>(last_record_ - first_record_).count() / (rows_ - 1);
+    std::vector<double> jitter_s;
+    for (const double p : periods_s_) jitter_s.push_back(std::abs(p - mean_s));
+    const std::size_t k = (jitter_s.size() - 1) * 99 / 100;
+    std::nth_element(jitter_s.begin(), jitter_s.begin() + k, jitter_s.end());
+    out << "recorded_steps_wall: {rate_Hz: " << 1.0 / mean_s << ", mean_period_ms: " << mean_s * 1e3
+        << ", p99_jitter_ms: " << jitter_s[k] * 1e3 << ", max_period_ms: " << max_period_s_ * 1e3
+        << ", last_periods: " << jitter_s.size() << "}\n";
+  }
   auto name = [](Threading t) {
     return t == Threading::kInline ? "inline" : t == Threading::kLockStep ? "lock_step" : "real_time";
   };

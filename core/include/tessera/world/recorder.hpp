@@ -1,11 +1,13 @@
 // Writes a simulation's outputs to a folder: wrench.csv (one row per recorded step) and, at the
-// end, summary.yaml (scene, simulated and wall time, real-time factor, per-rate-group timing, tool
-// command counts, peak force). With a fluid: fluid.csv, one row per fluid hand-over.
+// end, summary.yaml (scene, simulated and wall time, real-time factor, per-rate-group timing, the
+// wall-clock pace of the recorded steps, tool command counts, peak force, tissue and fluid
+// hand-overs). With a fluid: fluid.csv, one row per fluid hand-over.
 #pragma once
 
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "tessera/world/simulation.hpp"
 
@@ -32,6 +34,11 @@ class Recorder {
   double peak_cavity_pressure_Pa_ = 0.0;
   std::chrono::steady_clock::time_point wall_start_;
   long rows_ = 0;
+  // Wall time between consecutive record() calls: the last kPeriods in a ring, all in the sums.
+  static constexpr std::size_t kPeriods = 65536;
+  std::chrono::steady_clock::time_point first_record_, last_record_;
+  std::vector<double> periods_s_;
+  double max_period_s_ = 0.0;
   double peak_force_N_ = 0.0;
 };
 
