@@ -9,6 +9,12 @@
 //   ~tool_command_timeout_s  tool-command watchdog (default 0.1 s of simulated time, > 0), see below
 //   ~fluid_threading  where fluid steps run: inline (default), lock_step (own thread, same results)
 //                   or real_time (own thread, the main loop never waits for it); see simulation.hpp
+//   ~tissue_threading where tissue steps run, the same three choices (default inline): with real_time
+//                   the wrench ticks never wait for a tissue step, so they keep the wall-clock pace
+//                   (1 kHz at ~realtime_factor 1) while the tissue hands over at the ticks it has
+//                   finished (see simulation.hpp); meant for ~realtime_factor > 0
+//   ~haptic_priority SCHED_FIFO priority (1-99) of the thread that runs the wrench ticks, 0 = time-shared
+//                   (default); applied only with ~realtime_factor > 0, refused without CAP_SYS_NICE (logged)
 // Topics: subscribes  tessera/<tool>/pose_cmd  (geometry_msgs/PoseStamped, frame = the scene's world frame)
 //         publishes   tessera/<tool>/wrench    (geometry_msgs/WrenchStamped, in the tool frame, at every tick
 //                                               of the contact's rate group: 1 kHz in the default scene)
@@ -73,6 +79,7 @@
 
 #include "tessera/common/error.hpp"
 #include "tessera/render/renderer.hpp"
+#include "tessera/sim/thread_priority.hpp"
 #include "tessera/world/command_watchdog.hpp"
 #include "tessera/world/recorder.hpp"
 #include "tessera/world/simulation.hpp"
@@ -81,6 +88,16 @@
 namespace {
 
 using tessera::world::Simulation;
+
+// ~<name>: inline, lock_step or real_time (anything else is logged and taken as inline).
+tessera::world::Threading threading_param(ros::NodeHandle& pnh, const std::string& name) {
+  const std::string value = pnh.param(name, std::string("inline"));
+  if (value == "lock_step") return tessera::world::Threading::kLockStep;
+  if (value == "real_time") return tessera::world::Threading::kRealTime;
+  if (value != "inline")
+    ROS_WARN("tessera_sim: ~%s '%s' is not inline, lock_step or real_time; using inline", name.c_str(), value.c_str());
+  return tessera::world::Threading::kInline;
+}
 
 ros::Time to_ros(tessera::sim::TimeNs t_ns) {
   ros::Time t;
@@ -106,16 +123,10 @@ class SimNode {
       pose_sub_ = nh.subscribe("tessera/" + tool + "/pose_cmd", 100, &SimNode::on_pose, this);
       stale_pub_ = nh.advertise<std_msgs::Bool>("tessera/" + tool + "/command_stale", 1, true);
     }
+    haptic_priority_ = pnh.param("haptic_priority", 0);
+    if (sim_->tissue()) sim_->set_tissue_threading(threading_param(pnh, "tissue_threading"));
     if (sim_->has_fluid()) {
-      const std::string threading = pnh.param("fluid_threading", std::string("inline"));
-      if (threading == "lock_step") {
-        sim_->set_fluid_threading(tessera::world::FluidThreading::kLockStep);
-      } else if (threading == "real_time") {
-        sim_->set_fluid_threading(tessera::world::FluidThreading::kRealTime);
-      } else if (threading != "inline") {
-        ROS_WARN("tessera_sim: ~fluid_threading '%s' is not inline, lock_step or real_time; using inline",
-                 threading.c_str());
-      }
+      sim_->set_fluid_threading(threading_param(pnh, "fluid_threading"));
       pressure_pub_ = nh.advertise<sensor_msgs::FluidPressure>("tessera/fluid/cavity_pressure", 10);
       valves_pub_ = nh.advertise<std_msgs::Float64MultiArray>("tessera/fluid/valves", 10);
       particles_pub_ = nh.advertise<sensor_msgs::PointCloud2>("tessera/fluid/particles", 10);
@@ -137,6 +148,16 @@ class SimNode {
 
   // Paces wrench ticks against the wall clock until shutdown or ~duration_s.
   void run() {
+    // Here, after the engine threads have started: a thread inherits its creator's policy, and the
+    // engines must stay time-shared.
+    if (haptic_priority_ > 0 && realtime_factor_ > 0) {
+      const std::string refused = tessera::sim::request_realtime_priority(haptic_priority_);
+      if (refused.empty())
+        ROS_INFO("tessera_sim: wrench ticks run under SCHED_FIFO priority %d", haptic_priority_);
+      else
+        ROS_WARN("tessera_sim: ~haptic_priority %d not applied (%s); wrench ticks stay time-shared", haptic_priority_,
+                 refused.c_str());
+    }
     const tessera::sim::Rate tick = sim_->wrench_rate();
     auto next = std::chrono::steady_clock::now();
     while (ros::ok()) {
@@ -425,6 +446,7 @@ class SimNode {
   std::atomic<bool> paused_{false};
   double realtime_factor_ = 1.0;
   double duration_s_ = 0.0;
+  int haptic_priority_ = 0;
   long accepted_ = 0, rejected_ = 0;
   std::map<std::string, ros::WallTime> last_warning_;
   ros::Publisher clock_pub_, wrench_pub_, pose_pub_, stale_pub_, pressure_pub_, valves_pub_, particles_pub_, slice_pub_;
