@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -177,6 +178,38 @@ TEST(JawModel, BadFilesNameTheEntry) {
     EXPECT_GT(e.context().line, 0);
   }
   EXPECT_THROW(load_jaw_model(dir + "nothing.urdf", jaw_data_dir() / "jaw_muscles.yaml"), Error);
+  // A length limit needs a tendon (its stiffness is the tendon's): ILP has r_t = 0.
+  const std::string closers = "muscles: \"AT MT PT SM DM MP\"";
+  const std::size_t lim = text.find(closers);
+  ASSERT_NE(lim, std::string::npos);
+  std::ofstream(bad) << text.substr(0, lim) << "muscles: \"AT ILP\"" << text.substr(lim + closers.size());
+  try {
+    load_jaw_model(jaw_data_dir() / "jaw.urdf", bad);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().field, "muscle_length_limits.muscles");
+    EXPECT_NE(e.message().find("ILP"), std::string::npos);
+  }
+}
+
+TEST(JawModel, CloserLengthLimitsAreTendonStiffStrandsSlackUpToLmax) {
+  // One tension-only strand per closer and side, rest length l_max, stiffness F_max / (0.033 r_t l_opt).
+  const JawModel m = load_default_jaw_model();
+  int count = 0;
+  for (const Strand& st : m.strands) {
+    if (st.name.size() < 6 || st.name.compare(st.name.size() - 6, 6, "_limit") != 0) continue;
+    ++count;
+    const MuscleElement& e = m.muscles[m.muscle(st.name.substr(0, st.name.size() - 6))];
+    EXPECT_TRUE(st.tension_only) << st.name;
+    EXPECT_DOUBLE_EQ(st.rest_length_m, e.params.max_length_m) << st.name;
+    EXPECT_NEAR(st.stiffness_N_per_m, e.params.max_force_N / (0.033 * e.params.tendon_ratio * e.params.optimal_length_m),
+                1e-9 * st.stiffness_N_per_m)
+        << st.name;
+  }
+  EXPECT_EQ(count, 12);
+  // r_AT: 158 N / (0.033 · 0.5 · 73.2 mm) ≈ 131 kN/m.
+  const Strand& at = *std::find_if(m.strands.begin(), m.strands.end(), [](const Strand& s) { return s.name == "r_AT_limit"; });
+  EXPECT_NEAR(at.stiffness_N_per_m, 1.31e5, 0.01e5);
 }
 
 }  // namespace
