@@ -41,23 +41,29 @@ double thread_cpu_s() {
 }
 
 // D⁻¹ and x0 of the barycentric test; false for a degenerate tet: |det D| < ratio · (longest edge)³
-// or a non-finite inverse.
+// or a non-finite inverse. D⁻¹'s rows are the cofactors (e2 × e3, e3 × e1, e1 × e2) / det D of the
+// edges e_k = x_k − x0: Eigen's own 3 × 3 formula, written out so that it stays inline in the tet pass
+// (Eigen's inverse with determinant was a call, 19 % of the pass).
 bool tet_frame(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
                const Eigen::Vector3d& x3, double degenerate_volume_ratio, TetFrame* t) {
-  Eigen::Matrix3d D;
-  D << x1 - x0, x2 - x0, x3 - x0;
-  const double longest2 = std::max({D.col(0).squaredNorm(), D.col(1).squaredNorm(), D.col(2).squaredNorm(),
-                                    (x2 - x1).squaredNorm(), (x3 - x1).squaredNorm(), (x3 - x2).squaredNorm()});
-  Eigen::Matrix3d D_inv;
-  double det = 0.0;
-  bool invertible = false;
-  D.computeInverseAndDetWithCheck(D_inv, det, invertible, 0.0);
-  if (!invertible || !std::isfinite(det) || !(longest2 > 0.0) ||
-      std::abs(det) < degenerate_volume_ratio * longest2 * std::sqrt(longest2) || !std::isfinite(D_inv.sum()))
+  const Eigen::Vector3d e1 = x1 - x0, e2 = x2 - x0, e3 = x3 - x0;
+  const Eigen::Vector3d c1 = e2.cross(e3), c2 = e3.cross(e1), c3 = e1.cross(e2);
+  const double det = e1.dot(c1);
+  const double longest2 = std::max(std::max(std::max(e1.squaredNorm(), e2.squaredNorm()), std::max(e3.squaredNorm(), (x2 - x1).squaredNorm())),
+                                   std::max((x3 - x1).squaredNorm(), (x3 - x2).squaredNorm()));
+  if (!std::isfinite(det) || det == 0.0 || !(longest2 > 0.0) ||
+      std::abs(det) < degenerate_volume_ratio * longest2 * std::sqrt(longest2))
     return false;
-  Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(t->D_inv) = D_inv;
-  Eigen::Map<Eigen::Vector3d>(t->x0) = x0;
-  return true;
+  const double inv_det = 1.0 / det;
+  for (int a = 0; a < 3; ++a) {
+    t->D_inv[a] = c1[a] * inv_det;
+    t->D_inv[3 + a] = c2[a] * inv_det;
+    t->D_inv[6 + a] = c3[a] * inv_det;
+    t->x0[a] = x0[a];
+  }
+  double sum = 0.0;
+  for (const double d : t->D_inv) sum += d;
+  return std::isfinite(sum);
 }
 
 // λ0..λ3 of p; the one evaluation both the hashed and the brute-force detector use.
@@ -434,45 +440,47 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         const int vo = object_vertex_offset_[o];
         const int own_begin = topo.self_collision ? vo + n0 : vo;
         const int own_end = topo.self_collision ? own_begin + 1 : object_vertex_offset_[o + 1];
-        tet_cells += (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1);
-        auto test_cells = [&] {
-          for (std::int64_t i = i0; i <= i1; ++i)
-            for (std::int64_t j = j0; j <= j1; ++j) {
-              const std::uint32_t hij = hash_key(i, j, 0);
-              const std::uint64_t key_ij = cell_key(i, j, 0);
-              for (std::int64_t k = k0; k <= k1; ++k) {
-                const std::uint32_t b = fast_mod(hij ^ (static_cast<std::uint32_t>(k) * kP3), M, n);
-                const std::uint64_t key = key_ij | (static_cast<std::uint64_t>(k) & ((std::uint64_t{1} << 21) - 1));
-                const int e_end = begin_of[b + 1];
-                bucket_vertices += e_end - begin_of[b];
-                for (int e = begin_of[b]; e < e_end; ++e) {
-                  const detail::HashedVertex& v = table[e];
-                  if (v.cell != key) continue;   // another cell in this bucket
-                  ++box_tests;
-                  if ((v.x[0] < lo.x()) | (v.x[0] > hi.x()) | (v.x[1] < lo.y()) | (v.x[1] > hi.y()) |
-                      (v.x[2] < lo.z()) | (v.x[2] > hi.z()))
-                    continue;
-                  if ((v.vertex >= own_begin && v.vertex < own_end) || v.vertex == vo + n1 || v.vertex == vo + n2 ||
-                      v.vertex == vo + n3)
-                    continue;
-                  if (frame_state == 0) frame_state = tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame) ? 1 : -1;
-                  if (frame_state < 0) return;   // a degenerate tet holds no vertex
-                  ++barycentric_tests;
-                  const Eigen::Vector4d lambda = lambda_of(frame, v.x);
-                  if (!inside(lambda, tolerance)) continue;
-                  VertexTetContact c;
-                  c.vertex_object = object_of(object_vertex_offset_, v.vertex);
-                  c.vertex = v.vertex - object_vertex_offset_[c.vertex_object];
-                  c.tet_object = o;
-                  c.tet = t;
-                  c.barycentric = lambda;
-                  penetration(topo, x, t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
-                  w.contacts.push_back(c);
-                }
-              }
-            }
-        };
-        test_cells();
+        const double lo_x = lo.x(), lo_y = lo.y(), lo_z = lo.z(), hi_x = hi.x(), hi_y = hi.y(), hi_z = hi.z();
+        // One flat loop over the box's cells, (i, j, k) advanced like an odometer without branches:
+        // nested loops of 1–3 trips each cost a mispredicted exit per level.
+        const long num_cells = (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1);
+        tet_cells += num_cells;
+        std::int64_t i = i0, j = j0, k = k0;
+        for (long cell = 0; cell < num_cells && frame_state >= 0; ++cell) {
+          const std::uint32_t b = fast_mod(hash_key(i, j, k), M, n);
+          const std::uint64_t key = cell_key(i, j, k);
+          const bool wrap_k = k == k1, wrap_j = wrap_k & (j == j1);
+          k = wrap_k ? k0 : k + 1;
+          j = wrap_j ? j0 : j + wrap_k;
+          i += wrap_j;
+          const int e_end = begin_of[b + 1];
+          bucket_vertices += e_end - begin_of[b];
+          for (int e = begin_of[b]; e < e_end; ++e) {
+            const detail::HashedVertex& v = table[e];
+            // In this cell (not another one of the bucket) and in the box: one rarely taken branch.
+            const bool in_cell = v.cell == key;
+            box_tests += in_cell;
+            if (!(in_cell & (v.x[0] >= lo_x) & (v.x[0] <= hi_x) & (v.x[1] >= lo_y) & (v.x[1] <= hi_y) &
+                  (v.x[2] >= lo_z) & (v.x[2] <= hi_z)))
+              continue;
+            if ((v.vertex >= own_begin && v.vertex < own_end) || v.vertex == vo + n1 || v.vertex == vo + n2 ||
+                v.vertex == vo + n3)
+              continue;
+            if (frame_state == 0) frame_state = tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame) ? 1 : -1;
+            if (frame_state < 0) break;   // a degenerate tet holds no vertex
+            ++barycentric_tests;
+            const Eigen::Vector4d lambda = lambda_of(frame, v.x);
+            if (!inside(lambda, tolerance)) continue;
+            VertexTetContact c;
+            c.vertex_object = object_of(object_vertex_offset_, v.vertex);
+            c.vertex = v.vertex - object_vertex_offset_[c.vertex_object];
+            c.tet_object = o;
+            c.tet = t;
+            c.barycentric = lambda;
+            penetration(topo, x, t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
+            w.contacts.push_back(c);
+          }
+        }
       }
       w.tet_cells = tet_cells;
       w.bucket_vertices = bucket_vertices;
