@@ -949,10 +949,14 @@ void JawSimulator::force_elements(const JawState& s, std::vector<Eigen::Vector3d
     const Eigen::Vector3d a = world_point(st.a), b = world_point(st.b);
     const double l = (a - b).norm();
     if (!(l > 1e-9)) continue;
+    if (st.tension_only && l <= st.rest_length_m) {  // a slack ligament or length limit carries nothing
+      strand_forces_N_[i] = 0.0;
+      continue;
+    }
     const Eigen::Vector3d e = (a - b) / l;
     double F = st.stiffness_N_per_m * (l - st.rest_length_m) +
                st.damping_Ns_per_m * e.dot(world_velocity(st.a) - world_velocity(st.b));
-    if (st.tension_only) F = l > st.rest_length_m ? std::max(0.0, F) : 0.0;  // a slack ligament carries nothing
+    if (st.tension_only) F = std::max(0.0, F);  // taut, but shortening fast enough to go slack
     strand_forces_N_[i] = F;
     apply(st.a, a, -F * e);
     apply(st.b, b, F * e);
