@@ -12,7 +12,7 @@
 # window; upright that is what ends the opening (36 mm, the closers still short of l_max). With the head back the
 # openers would reach 59 mm, but at 50 mm the closers MP, AT and SM reach their l_max, their maximal length
 # (jaw_muscles.yaml muscle_length_limits: beyond it only the tendon stretches, 59-300 kN/m; rigid limits give 49.1 mm).
-# Measured alternatives that did not give it (wide_gape / wide_gape_head15, mm):
+# Measured alternatives (without the length limits) that did not give it (wide_gape / wide_gape_head15, mm):
 #  - gravity turned with the head: 0.1 mm; the pivot 0-80 mm below and 0-45 mm behind the condyles: 48.8-67.4 in the
 #    stable runs, 50 mm only with the pivot 70-80 mm down (C3, not C1 15-20 mm below the condyles);
 #  - a softer laryngeal suspension (cricotracheal 385-20 000 N/m, thyrohyoid 385-6 000 N/m) with depressors at
