@@ -76,7 +76,7 @@ TEST(FluidHandOver, LockStepFluidThreadIsBitIdenticalToInline) {
   const auto path = std::filesystem::path(TESSERA_DATA_DIR) / "scenes/hysteroscopy.yaml";
   Simulation inline_sim(scene::load_scene_file(path), builtin_registry());
   Simulation threaded(scene::load_scene_file(path), builtin_registry());
-  threaded.set_fluid_threading(FluidThreading::kLockStep);
+  threaded.set_fluid_threading(Threading::kLockStep);
   for (Simulation* sim : {&inline_sim, &threaded}) {
     sim->command_valves(1.0, 0.0);
     sim->step(10);
@@ -157,7 +157,7 @@ TEST(FluidHandOver, RealTimeMainLoopNeverWaitsForASlowFluid) {
     Gate& gate;
     ~OpenAtExit() { gate.set_open(); }  // the fluid thread must finish before sim is destroyed
   } open_at_exit{gate};
-  sim.set_fluid_threading(FluidThreading::kRealTime);
+  sim.set_fluid_threading(Threading::kRealTime);
 
   // One simulated second with the first fluid step stuck: every main tick runs, every later fluid
   // tick finds the step still in flight and skips its hand-over.

@@ -112,7 +112,7 @@ void Simulation::reset() {
     fluid_->reset();
     fluid_commands_ = fluid_->commands();
     fluid_posted_until_s_ = 0.0;
-    fluid_stats_ = FluidHandOverStats{};
+    fluid_stats_ = HandOverStats{};
     fluid_outputs_ = FluidOutputs{};
     fluid_outputs_.commands = fluid_commands_;
     fluid_outputs_.hydraulics = fluid_->hydraulics();
@@ -145,14 +145,14 @@ void Simulation::command_pump_pressure(double pressure_Pa) {
   fluid_commands_ = c;
 }
 
-void Simulation::set_fluid_threading(FluidThreading threading) {
+void Simulation::set_fluid_threading(Threading threading) {
   if (!fluid_ || threading == fluid_threading_) {
     fluid_threading_ = threading;
     return;
   }
   if (fluid_thread_ && fluid_thread_->in_flight()) fluid_pending_ = fluid_thread_->take();
   fluid_threading_ = threading;
-  if (threading == FluidThreading::kInline) {
+  if (threading == Threading::kInline) {
     fluid_thread_.reset();
   } else if (!fluid_thread_) {
     fluid_thread_ = std::make_unique<sim::AsyncStep<FluidInputs, FluidOutputs>>(
@@ -283,7 +283,7 @@ TissueState Simulation::step_tissue(const TissueInputs& in) {
 // now (see the header). A real-time tick whose step in flight is not done changes nothing.
 void Simulation::update_fluid(sim::TimeNs t_ns, double dt_s) {
   if (fluid_thread_ && fluid_thread_->in_flight()) {
-    if (fluid_threading_ == FluidThreading::kRealTime && !fluid_thread_->ready()) {
+    if (fluid_threading_ == Threading::kRealTime && !fluid_thread_->ready()) {
       ++fluid_stats_.skipped_ticks;
       return;
     }

@@ -15,7 +15,7 @@
 // k the main loop first takes the outputs of step k − 1 (cavity pressure, wall forces, particles,
 // slice), which become what the main loop sees (fluid_outputs()) and the wall load of the tissue,
 // then posts the inputs of step k (commands, scope tip, deformed wall as they are at tick k). So a
-// step's outputs are visible from the end of its step, as with sim::HandOver. FluidThreading picks
+// step's outputs are visible from the end of its step, as with sim::HandOver. set_fluid_threading picks
 // where step k runs: inline at its tick, or on the fluid's own thread while the main loop goes on
 // (lock-step: the next tick waits for it, results bit-identical to inline; real time: the next
 // tick never waits — if the step is not done, the hand-over is skipped, the main loop keeps the
@@ -106,7 +106,6 @@ struct ToolWrench {
 
 // Where an engine's steps run (the fluid's and the tissue's, each set on its own; see the header).
 enum class Threading { kInline, kLockStep, kRealTime };
-using FluidThreading = Threading;  // the name the fluid's callers use
 
 // What the main loop hands the tissue at a tissue tick: the external loads of this tick.
 struct TissueInputs {
@@ -144,7 +143,6 @@ struct HandOverStats {
   std::int64_t steps_taken = 0;
   std::int64_t skipped_ticks = 0;       // real time: ticks at which the step in flight was not done
 };
-using FluidHandOverStats = HandOverStats;
 
 class Simulation {
  public:
@@ -187,11 +185,11 @@ class Simulation {
   // be read only after wait_fluid().
   const fluid::DistensionFluid* fluid() const { return fluid_.get(); }
   // Switches where fluid steps run; a step in flight is finished first and handed over as usual.
-  void set_fluid_threading(FluidThreading threading);
-  FluidThreading fluid_threading() const { return fluid_threading_; }
+  void set_fluid_threading(Threading threading);
+  Threading fluid_threading() const { return fluid_threading_; }
   // Waits until no fluid step is in flight (its output is still handed over at the next tick).
   void wait_fluid();
-  const FluidHandOverStats& fluid_hand_over() const { return fluid_stats_; }
+  const HandOverStats& fluid_hand_over() const { return fluid_stats_; }
 
   // The renderer component (scene slot `renderer`): the scope-tip view of the tissue surface, rendered
   // at the end of each tick of its rate group. nullptr without one, or before its first frame.
@@ -239,12 +237,12 @@ class Simulation {
   bool fluid_wall_from_tissue_ = false;
   fluid::CavitySurface cavity_;          // tissue cavity surface (nodes index the tissue mesh)
   fluid::HydraulicsInput fluid_commands_;
-  FluidThreading fluid_threading_ = FluidThreading::kInline;
+  Threading fluid_threading_ = Threading::kInline;
   std::optional<FluidOutputs> fluid_pending_;  // inline: done, handed over at the next tick
   std::unique_ptr<sim::AsyncStep<FluidInputs, FluidOutputs>> fluid_thread_;
   double fluid_posted_until_s_ = 0.0;    // fluid time at the end of the last posted step
   FluidOutputs fluid_outputs_;
-  FluidHandOverStats fluid_stats_;
+  HandOverStats fluid_stats_;
   Eigen::Matrix3Xd fluid_force_N_;       // wall pressure forces per tissue node
   Threading tissue_threading_ = Threading::kInline;
   std::optional<TissueState> tissue_pending_;  // done, handed over at the next tissue tick
