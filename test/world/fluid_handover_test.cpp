@@ -4,11 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <condition_variable>
 #include <filesystem>
 #include <limits>
-#include <mutex>
 
+#include "../support/gate.hpp"
 #include "../support/temp_file.hpp"
 #include "tessera/common/error.hpp"
 #include "tessera/fluid/factory.hpp"
@@ -96,22 +95,7 @@ TEST(FluidHandOver, LockStepFluidThreadIsBitIdenticalToInline) {
 }
 
 // A fluid engine whose steps wait until the test opens its gate (a deliberately slow fluid).
-struct Gate {
-  std::mutex mutex;
-  std::condition_variable cv;
-  bool open = false;
-  void set_open() {
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      open = true;
-    }
-    cv.notify_all();
-  }
-  void pass() {
-    std::unique_lock<std::mutex> lock(mutex);
-    cv.wait(lock, [&] { return open; });
-  }
-};
+using test::Gate;
 
 class GatedFluid final : public fluid::DistensionFluid {
  public:

@@ -4,12 +4,11 @@
 // never holds a haptic tick up (asserted on tick counts and simulated times, not timings).
 #include <gtest/gtest.h>
 
-#include <condition_variable>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
 #include <sstream>
 
+#include "../support/gate.hpp"
 #include "../support/temp_file.hpp"
 #include "tessera/collide/penalty_contact.hpp"
 #include "tessera/tissue/factory.hpp"
@@ -83,22 +82,7 @@ TEST(TissueHandOver, HapticTicksBetweenTissueStepsUseTheLastSurface) {
 }
 
 // A tissue model whose steps wait until the test opens its gate (a deliberately slow tissue).
-struct Gate {
-  std::mutex mutex;
-  std::condition_variable cv;
-  bool open = false;
-  void set_open() {
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      open = true;
-    }
-    cv.notify_all();
-  }
-  void pass() {
-    std::unique_lock<std::mutex> lock(mutex);
-    cv.wait(lock, [&] { return open; });
-  }
-};
+using test::Gate;
 
 class GatedTissue final : public tissue::DeformableBody {
  public:
