@@ -4,19 +4,23 @@
 
 namespace tessera::collide {
 
+void ContactResult::reset(int num_nodes) {
+  node_force_N.setZero(3, num_nodes);
+  force_on_tool_world_N.setZero();
+  torque_on_tool_world_Nm.setZero();
+  num_contacts = 0;
+  max_penetration_m = 0.0;
+  contact_nodes.clear();
+  node_stiffness_N_m.clear();
+  node_damping_N_s_m.clear();
+  tunnelled_nodes = 0;
+  tool_inside_tissue = false;
+}
+
 void compute_penalty_contact(const PenaltyContactModel& model, const ToolModel& tool, const ToolState& tool_state,
                              const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xd& velocities_m_s,
                              const std::vector<int>& surface_nodes, ContactResult* out) {
-  out->node_force_N.setZero(3, positions_m.cols());
-  out->force_on_tool_world_N.setZero();
-  out->torque_on_tool_world_Nm.setZero();
-  out->num_contacts = 0;
-  out->max_penetration_m = 0.0;
-  out->tunnelled_nodes = 0;
-  out->tool_inside_tissue = false;
-  out->contact_nodes.clear();
-  out->node_stiffness_N_m.clear();
-  out->node_damping_N_s_m.clear();
+  out->reset(static_cast<int>(positions_m.cols()));
   const Eigen::Vector3d origin = tool_state.T_world_tool.translation();
   for (const int i : surface_nodes) {
     const Eigen::Vector3d x = positions_m.col(i);

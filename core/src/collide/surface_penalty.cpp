@@ -90,16 +90,7 @@ void compute_surface_penalty_contact(const PenaltyContactModel& model, const Too
                                      const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xd& velocities_m_s,
                                      const SurfaceAdjacency& surface, const std::vector<int>& candidate_triangles,
                                      ContactResult* out) {
-  out->node_force_N.setZero(3, positions_m.cols());
-  out->force_on_tool_world_N.setZero();
-  out->torque_on_tool_world_Nm.setZero();
-  out->num_contacts = 0;
-  out->max_penetration_m = 0.0;
-  out->tunnelled_nodes = 0;
-  out->tool_inside_tissue = false;
-  out->contact_nodes.clear();
-  out->node_stiffness_N_m.clear();
-  out->node_damping_N_s_m.clear();
+  out->reset(static_cast<int>(positions_m.cols()));
   const Eigen::Matrix3Xi& tris = surface.triangles();
   const double r = tool.radius_m;
 

@@ -38,6 +38,9 @@ struct ContactResult {
   // passed over in this update, and a tool inside the tissue that no surface node touches.
   int tunnelled_nodes = 0;
   bool tool_inside_tissue = false;
+
+  // No contact on a body of num_nodes nodes (keeps the vectors' capacity for the next update).
+  void reset(int num_nodes);
 };
 
 // Evaluates the contact for the listed surface nodes; `out` is resized to the node count.
