@@ -120,6 +120,9 @@ class ToolTracking : public ::testing::Test {
     ASSERT_TRUE(wait_for([&] { return cmd_.getNumSubscribers() > 0 && image_.getNumSubscribers() > 0; }));
     // The tracker is up once it has tracked a frame.
     ASSERT_TRUE(wait_for([] { return !inbox.tracked.empty(); }, 30.0)) << "tool_tracker published no pose";
+    // This test's new /rosout subscription must be connected to the camera's, the tracker's and this
+    // node's own log publishers before it provokes warnings, or they are lost (seen in a fresh root).
+    ASSERT_TRUE(wait_for([&] { return subs_.back().getNumPublishers() >= 3; })) << "/rosout publishers not connected";
   }
   const tessera::render::LapSceneSpec spec_ = tessera::render::default_lap_scene(0.005);
   ros::NodeHandle nh_;
