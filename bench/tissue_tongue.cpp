@@ -16,11 +16,11 @@
 //                            [--poisson NU (all models; default the paper's 0.49)] [--csv out.csv]
 #include <omp.h>
 
-#include <Eigen/Dense>
 #include <cstring>
 
 #include "harness/sweep.hpp"
 #include "tessera/common/error.hpp"
+#include "tessera/mesh/quality.hpp"
 #include "tessera/tissue/fem_body.hpp"
 #include "tessera/tissue/tongue.hpp"
 
@@ -95,12 +95,9 @@ int main(int argc, char** argv) {
       double min_j = 1e300;
       const mesh::TetMesh& m = tongue.mesh;
       for (int e = 0; e < m.num_tets(); ++e) {
-        Eigen::Matrix3d rest, now;
-        for (int a = 1; a < 4; ++a) {
-          rest.col(a - 1) = m.positions_m.col(m.tets(a, e)) - m.positions_m.col(m.tets(0, e));
-          now.col(a - 1) = x.col(m.tets(a, e)) - x.col(m.tets(0, e));
-        }
-        min_j = std::min(min_j, now.determinant() / rest.determinant());
+        const auto& t = m.tets.col(e);
+        const double now_m3 = mesh::signed_volume_m3(x.col(t(0)), x.col(t(1)), x.col(t(2)), x.col(t(3)));
+        min_j = std::min(min_j, now_m3 / mesh::signed_volume_m3(m, e));
       }
       return min_j;
     };
