@@ -107,6 +107,7 @@ struct FemBody::Work {
   FemEvaluation ev;
   solve::SparseMatrix K, K0, Kf, S, A;  // full stiffness, start-of-step stiffness, fibres, full system, reduced
   Vec rhs, guess;
+  double step_dt_s = 0.0;  // h of the last step (0 before the first): its matrix is what `solver` holds
   explicit Work(const solve::SolverOptions& o) : solver(o) {}
 };
 
@@ -146,6 +147,7 @@ void FemBody::reset() {
   state_.activation_N = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model_.muscle_names.size()));
   state_.time_s = 0.0;
   state_.reaction_force_N = Eigen::Matrix3Xd::Zero(3, n);
+  work_->step_dt_s = 0.0;
 }
 
 void FemBody::set_external_forces(const Eigen::Matrix3Xd& force_N) {
@@ -355,6 +357,7 @@ StepReport FemBody::step(double dt_s) {
     state_.time_s += h;
     report.inverted_elements = ev.inverted_elements;
     check_finite_state();
+    w.step_dt_s = h;
     return report;
   }
 
@@ -462,12 +465,46 @@ StepReport FemBody::step(double dt_s) {
   state_.velocities_m_s = y;
   state_.time_s += h;
   check_finite_state();
+  w.step_dt_s = h;
   if (m.spec.material.law == MaterialLaw::kNeoHookean || m.spec.material.law == MaterialLaw::kYeoh) {
     const FemEvaluation ev = evaluate(state_.positions_m, false);
     if (ev.invalid_element >= 0)
       fail("element inverted (J <= 0) at the end of the step: reduce the time step or add Newton iterations", "positions_m", ev.invalid_element);
   }
   return report;
+}
+
+Eigen::MatrixXd FemBody::step_compliance_m_N(const std::vector<int>& nodes) {
+  const FemModel& m = model_;
+  Work& w = *work_;
+  const double h = w.step_dt_s;
+  if (!(h > 0.0)) fail("step compliance before the first step", "step_compliance_m_N");
+  for (const int i : nodes)
+    if (i < 0 || i >= m.num_nodes()) fail("step compliance node out of range", "step_compliance_m_N", i);
+  const int k = static_cast<int>(nodes.size());
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(3 * k, 3 * k);
+  const auto& red = m.reduced;
+  if (options_.integrator == Integrator::kSymplecticEuler) {
+    for (int a = 0; a < k; ++a)
+      for (int q = 0; q < 3; ++q)
+        if (!m.fixed_dof[3 * nodes[a] + q]) C(3 * a + q, 3 * a + q) = h * h / m.mass_kg(nodes[a]);
+    return C;
+  }
+  // Backward Euler: the force enters the right side as h f, and x = x⁰ + h y, so ∂x/∂f = h² S⁻¹.
+  Vec b = Vec::Zero(static_cast<Eigen::Index>(red.free_dofs.size())), z;
+  for (int col = 0; col < 3 * k; ++col) {
+    const int jf = red.free_dof_index[3 * nodes[col / 3] + col % 3];
+    if (jf < 0) continue;
+    b(jf) = 1.0;
+    z.setZero(b.size());
+    w.solver.solve(b, z);
+    b(jf) = 0.0;
+    for (int row = 0; row < 3 * k; ++row) {
+      const int rf = red.free_dof_index[3 * nodes[row / 3] + row % 3];
+      if (rf >= 0) C(row, col) = h * h * z(rf);
+    }
+  }
+  return C;
 }
 
 StepReport FemBody::solve_static(int max_iterations, double tolerance) {
@@ -488,6 +525,7 @@ StepReport FemBody::solve_static(int max_iterations, double tolerance) {
   };
   w.rhs.resize(nf);
   w.guess.resize(nf);
+  w.step_dt_s = 0.0;  // the solver will hold the static tangent, not a step's matrix
   FemEvaluation ev = evaluate(x, true);
   if (ev.invalid_element >= 0) fail("element inverted (J <= 0) in the initial configuration", "positions_m", ev.invalid_element);
   // Residual scale: the applied loads, muscle fibres included (an activated muscle is the only load
