@@ -161,7 +161,7 @@ Result run(const Built& scene, int threads, double cell_scale, double seconds) {
     r.phases.threads = st.threads;
     r.phases.tet_cells += st.tet_cells;
     r.phases.bucket_vertices += st.bucket_vertices;
-    r.phases.box_tests += st.box_tests;
+    r.phases.box_hits += st.box_hits;
     r.phases.barycentric_tests += st.barycentric_tests;
     r.contacts += static_cast<double>(contacts.size());
     ++r.updates;
@@ -178,7 +178,7 @@ Result run(const Built& scene, int threads, double cell_scale, double seconds) {
   }
   r.phases.tet_cells = std::lround(r.phases.tet_cells / n);
   r.phases.bucket_vertices = std::lround(r.phases.bucket_vertices / n);
-  r.phases.box_tests = std::lround(r.phases.box_tests / n);
+  r.phases.box_hits = std::lround(r.phases.box_hits / n);
   r.phases.barycentric_tests = std::lround(r.phases.barycentric_tests / n);
   return r;
 }
@@ -250,7 +250,7 @@ int main(int argc, char** argv) {
                     s.label, p.threads, 1e3 * p.wall_s[0], 1e3 * p.wall_s[1], 1e3 * p.wall_s[2], 1e3 * p.wall_s[3],
                     1e3 * p.wall_s[4], 1e3 * p.max_thread_cpu_s[0], 1e3 * p.max_thread_cpu_s[1],
                     1e3 * p.max_thread_cpu_s[2], 1e3 * p.max_thread_cpu_s[3], 1e3 * p.max_thread_cpu_s[4],
-                    p.tet_cells, p.bucket_vertices, p.box_tests, p.barycentric_tests);
+                    p.tet_cells, p.bucket_vertices, p.box_hits, p.barycentric_tests);
       phase_lines.push_back(line);
     }
     std::printf("%-20s uterus %d x %d cells, %d layers; %zu objects\n", "", b.uterus.cells_across,
@@ -260,7 +260,7 @@ int main(int argc, char** argv) {
   std::printf("# spdup, sp_path: 1-thread wall_ms / wall_ms and path_ms / path_ms; vs_seed, vs_s_pt: Hz and Hz_path"
               " / the paper's 1-thread R (goal >= 10)\n");
   std::printf("# phases (ms per update): check, vertex hashing, table, tet pass, merge; cells: (tet, cell) pairs;"
-              " found: vertices in their buckets; box: of those in the cell; bary: barycentric tests\n");
+              " found: vertices in their buckets; box: of those in the float box, not the tet's nodes; bary: of those in the cell and the exact box\n");
   for (const std::string& l : phase_lines) std::printf("%s\n", l.c_str());
   return 0;
 }

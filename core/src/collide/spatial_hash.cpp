@@ -1,5 +1,6 @@
 #include "tessera/collide/spatial_hash.hpp"
 
+#include <emmintrin.h>   // SSE2: part of the x86-64 baseline
 #include <omp.h>
 #include <time.h>
 
@@ -76,6 +77,14 @@ Eigen::Vector4d lambda_of(const TetFrame& t, const double* p) {
 }
 
 bool inside(const Eigen::Vector4d& lambda, double tolerance) { return lambda.minCoeff() >= -tolerance; }
+
+// The float copy of a coordinate the tet pass's box filter compares. Clamping to ±FLT_MAX and
+// rounding to nearest are both non-decreasing, so lo ≤ x ≤ hi in double implies
+// to_float(lo) ≤ to_float(x) ≤ to_float(hi): the float filter never drops a vertex the exact test keeps.
+float to_float(double v) {
+  constexpr double kMax = std::numeric_limits<float>::max();
+  return static_cast<float>(std::min(kMax, std::max(-kMax, v)));
+}
 
 // ⌊v⌋ for |v| < 2⁶³ without a libm call (the x86-64 baseline has no SSE4.1 rounding instruction).
 std::int64_t floor_to_int(double v) {
@@ -309,6 +318,8 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
                                                                   : omp_get_max_threads();
   vertex_bucket_.resize(num_vertices);
   vertices_.resize(num_vertices);
+  for (std::vector<float>* column : {&vertex_x_, &vertex_y_, &vertex_z_}) column->resize(num_vertices + 8, 0.0f);
+  vertex_index_.resize(num_vertices + 8, -1);
   bucket_begin_.resize(n + 1);
   if (static_cast<int>(workers_.size()) < threads) workers_.resize(threads);
   stats_ = SpatialHashStats{};
@@ -381,14 +392,18 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       for (long gv = v_begin; gv < v_end; ++gv) {
         while (gv >= object_vertex_offset_[o + 1]) ++o;
         const double* p = positions_m[o]->col(gv - object_vertex_offset_[o]).data();
-        detail::HashedVertex& h = vertices_[w.bucket_count[vertex_bucket_[gv]]++];
+        const int slot = w.bucket_count[vertex_bucket_[gv]]++;
+        detail::HashedVertex& h = vertices_[slot];
         std::int64_t c[3];
         for (int a = 0; a < 3; ++a) {
           h.x[a] = p[a];
           c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, p[a] * inv_l)));
         }
         h.cell = cell_key(c[0], c[1], c[2]);
-        h.vertex = static_cast<int>(gv);
+        vertex_x_[slot] = to_float(p[0]);
+        vertex_y_[slot] = to_float(p[1]);
+        vertex_z_[slot] = to_float(p[2]);
+        vertex_index_[slot] = static_cast<int>(gv);
       }
     }
     end_phase(2);
@@ -398,11 +413,13 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     // Phase 3, tet pass: this thread's contiguous range of global tets.
     w.contacts.clear();
     w.error_tet = -1;
-    w.tet_cells = w.bucket_vertices = w.box_tests = w.barycentric_tests = 0;
+    w.tet_cells = w.bucket_vertices = w.box_hits = w.barycentric_tests = 0;
     {
       const long t_begin = num_tets * tid / nt, t_end = num_tets * (tid + 1) / nt;
-      long tet_cells = 0, bucket_vertices = 0, box_tests = 0, barycentric_tests = 0;
+      long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
       const detail::HashedVertex* table = vertices_.data();
+      const float *table_x = vertex_x_.data(), *table_y = vertex_y_.data(), *table_z = vertex_z_.data();
+      const int* table_index = vertex_index_.data();
       const int* begin_of = bucket_begin_.data();
       int o = object_of(object_tet_offset_, t_begin);
       for (long g = t_begin; g < t_end; ++g) {
@@ -438,9 +455,25 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         }
         // A tet's own nodes (global indices) are never tested; with self-collision off, no vertex of its object.
         const int vo = object_vertex_offset_[o];
-        const int own_begin = topo.self_collision ? vo + n0 : vo;
-        const int own_end = topo.self_collision ? own_begin + 1 : object_vertex_offset_[o + 1];
+        const int other_begin = topo.self_collision ? 0 : vo, other_end = topo.self_collision ? 0 : object_vertex_offset_[o + 1];
         const double lo_x = lo.x(), lo_y = lo.y(), lo_z = lo.z(), hi_x = hi.x(), hi_y = hi.y(), hi_z = hi.z();
+        // The filter's operands, broadcast to the four lanes: the float box and the tet's nodes.
+        const __m128 flo_x = _mm_set1_ps(to_float(lo_x)), flo_y = _mm_set1_ps(to_float(lo_y)),
+                     flo_z = _mm_set1_ps(to_float(lo_z)), fhi_x = _mm_set1_ps(to_float(hi_x)),
+                     fhi_y = _mm_set1_ps(to_float(hi_y)), fhi_z = _mm_set1_ps(to_float(hi_z));
+        const __m128i own0 = _mm_set1_epi32(vo + n0), own1 = _mm_set1_epi32(vo + n1), own2 = _mm_set1_epi32(vo + n2),
+                      own3 = _mm_set1_epi32(vo + n3);
+        // Bits 0–3: the table entries e .. e + 3 inside the float box and not a node of the tet.
+        auto filter4 = [&](int e) {
+          const __m128 px = _mm_loadu_ps(table_x + e), py = _mm_loadu_ps(table_y + e), pz = _mm_loadu_ps(table_z + e);
+          const __m128 in_box = _mm_and_ps(_mm_and_ps(_mm_and_ps(_mm_cmpge_ps(px, flo_x), _mm_cmple_ps(px, fhi_x)),
+                                                      _mm_and_ps(_mm_cmpge_ps(py, flo_y), _mm_cmple_ps(py, fhi_y))),
+                                           _mm_and_ps(_mm_cmpge_ps(pz, flo_z), _mm_cmple_ps(pz, fhi_z)));
+          const __m128i id = _mm_loadu_si128(reinterpret_cast<const __m128i*>(table_index + e));
+          const __m128i own = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi32(id, own0), _mm_cmpeq_epi32(id, own1)),
+                                           _mm_or_si128(_mm_cmpeq_epi32(id, own2), _mm_cmpeq_epi32(id, own3)));
+          return _mm_movemask_ps(_mm_andnot_ps(_mm_castsi128_ps(own), in_box));
+        };
         // One flat loop over the box's cells, (i, j, k) advanced like an odometer without branches:
         // nested loops of 1–3 trips each cost a mispredicted exit per level.
         const long num_cells = (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1);
@@ -455,36 +488,47 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
           i += wrap_j;
           const int e_end = begin_of[b + 1];
           bucket_vertices += e_end - begin_of[b];
-          for (int e = begin_of[b]; e < e_end; ++e) {
-            const detail::HashedVertex& v = table[e];
-            // In this cell (not another one of the bucket) and in the box: one rarely taken branch.
-            const bool in_cell = v.cell == key;
-            box_tests += in_cell;
-            if (!(in_cell & (v.x[0] >= lo_x) & (v.x[0] <= hi_x) & (v.x[1] >= lo_y) & (v.x[1] <= hi_y) &
-                  (v.x[2] >= lo_z) & (v.x[2] <= hi_z)))
-              continue;
-            if ((v.vertex >= own_begin && v.vertex < own_end) || v.vertex == vo + n1 || v.vertex == vo + n2 ||
-                v.vertex == vo + n3)
-              continue;
-            if (frame_state == 0) frame_state = tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame) ? 1 : -1;
-            if (frame_state < 0) break;   // a degenerate tet holds no vertex
-            ++barycentric_tests;
-            const Eigen::Vector4d lambda = lambda_of(frame, v.x);
-            if (!inside(lambda, tolerance)) continue;
-            VertexTetContact c;
-            c.vertex_object = object_of(object_vertex_offset_, v.vertex);
-            c.vertex = v.vertex - object_vertex_offset_[c.vertex_object];
-            c.tet_object = o;
-            c.tet = t;
-            c.barycentric = lambda;
-            penetration(topo, x, t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
-            w.contacts.push_back(c);
-          }
+          // The filter, eight of the bucket's vertices at a time (two 4-float vectors): a lane survives
+          // if it is one of the bucket's, inside the float box and not a node of the tet. Almost every
+          // bucket has at most eight vertices, so this is one pass with no data-dependent branch
+          // (an empty bucket too: its lanes are all masked); the survivors, a few per hundred vertices,
+          // go to the exact tests. Per-vertex and per-4 loops spent most of their time in mispredicted
+          // exits (trip counts vary from bucket to bucket).
+          int e = begin_of[b];
+          do {
+            const int left = e_end - e;
+            int lanes = (filter4(e) | filter4(e + 4) << 4) & (left >= 8 ? 0xFF : (1 << left) - 1);
+            while (lanes != 0) {
+              const int slot = e + __builtin_ctz(lanes);
+              lanes &= lanes - 1;
+              ++box_hits;
+              const detail::HashedVertex& v = table[slot];
+              const int vertex = table_index[slot];
+              // Another cell of this bucket (a hash collision) is skipped: the visit of its own cell,
+              // which the box covers if the vertex is inside, tests it, so each vertex once per tet.
+              if (v.cell != key || (vertex >= other_begin && vertex < other_end) || !(v.x[0] >= lo_x) ||
+                  !(v.x[0] <= hi_x) || !(v.x[1] >= lo_y) || !(v.x[1] <= hi_y) || !(v.x[2] >= lo_z) || !(v.x[2] <= hi_z))
+                continue;
+              if (frame_state == 0) frame_state = tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame) ? 1 : -1;
+              if (frame_state < 0) break;   // a degenerate tet holds no vertex
+              ++barycentric_tests;
+              const Eigen::Vector4d lambda = lambda_of(frame, v.x);
+              if (!inside(lambda, tolerance)) continue;
+              VertexTetContact c;
+              c.vertex_object = object_of(object_vertex_offset_, vertex);
+              c.vertex = vertex - object_vertex_offset_[c.vertex_object];
+              c.tet_object = o;
+              c.tet = t;
+              c.barycentric = lambda;
+              penetration(topo, x, t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
+              w.contacts.push_back(c);
+            }
+          } while ((e += 8) < e_end && frame_state >= 0);
         }
       }
       w.tet_cells = tet_cells;
       w.bucket_vertices = bucket_vertices;
-      w.box_tests = box_tests;
+      w.box_hits = box_hits;
       w.barycentric_tests = barycentric_tests;
       std::sort(w.contacts.begin(), w.contacts.end(), contact_order);
     }
@@ -508,7 +552,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
                contacts->begin(), contact_order);
     stats_.tet_cells += workers_[k].tet_cells;
     stats_.bucket_vertices += workers_[k].bucket_vertices;
-    stats_.box_tests += workers_[k].box_tests;
+    stats_.box_hits += workers_[k].box_hits;
     stats_.barycentric_tests += workers_[k].barycentric_tests;
     for (int phase = 1; phase <= 3; ++phase) {
       stats_.max_thread_cpu_s[phase] = std::max(stats_.max_thread_cpu_s[phase], workers_[k].cpu_s[phase]);

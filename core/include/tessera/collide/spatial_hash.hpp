@@ -75,9 +75,9 @@ struct SpatialHashStats {
   double max_thread_cpu_s[kPhases] = {};   // the busiest thread's CPU time: the phase's length on idle cores
   double sum_thread_cpu_s[kPhases] = {};
   long tet_cells = 0;                      // (tet, cell) pairs: buckets looked up
-  long bucket_vertices = 0;                // vertices found in those buckets
-  long box_tests = 0;                      // of those, in the tet's cell: checked against its box
-  long barycentric_tests = 0;              // of those, inside the box and not a node of the tet
+  long bucket_vertices = 0;                // vertices found in those buckets, each tested against the tet's box
+  long box_hits = 0;                       // of those, inside the (float) box and not a node of the tet
+  long barycentric_tests = 0;              // of those, in the cell visited and inside the exact box
 };
 
 // One vertex of one object found inside a tet of another (or the same) object.
@@ -99,12 +99,11 @@ bool barycentric_coordinates(const Eigen::Vector3d& x0, const Eigen::Vector3d& x
                              Eigen::Vector4d* lambda);
 
 namespace detail {
-// A vertex as the tet pass reads it from the table: position, cell (indices modulo 2²¹, packed) and
-// global index (object offset + node).
+// A vertex as the tet pass's exact test reads it from the table: position and cell (indices modulo
+// 2²¹, packed). The filter before it reads the table's float and index columns instead.
 struct HashedVertex {
   double x[3];
   std::uint64_t cell;
-  int vertex;
 };
 }  // namespace detail
 
@@ -134,7 +133,7 @@ class SpatialHash {
   struct alignas(64) Worker {
     std::vector<int> bucket_count;   // per bucket: the thread's vertices in it; after the prefix sum, where they go
     long bucket_sum = 0;             // vertices in this thread's bucket range (prefix sum)
-    long tet_cells = 0, bucket_vertices = 0, box_tests = 0, barycentric_tests = 0;
+    long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
     long error_tet = -1;             // first tet (global) this thread could not hash
     std::string error;
     double cpu_s[SpatialHashStats::kPhases] = {};
@@ -148,7 +147,12 @@ class SpatialHash {
   std::vector<int> object_tet_offset_, object_vertex_offset_;
   std::vector<std::uint32_t> vertex_bucket_;       // per global vertex
   std::vector<int> bucket_begin_;                  // bucket b: vertices_[bucket_begin_[b] .. [b + 1])
-  std::vector<detail::HashedVertex> vertices_;     // sorted by bucket, then global index
+  // The table's vertices, sorted by bucket, then global index. The tet pass's box filter reads eight
+  // entries from a bucket's start in the float and index columns (each padded by 8 entries, so that
+  // stays inside even at the last bucket), and the exact test the records.
+  std::vector<detail::HashedVertex> vertices_;
+  std::vector<float> vertex_x_, vertex_y_, vertex_z_;
+  std::vector<int> vertex_index_;                  // global index (object offset + node)
   std::vector<Worker> workers_;
   std::vector<VertexTetContact> merged_;
   SpatialHashStats stats_;
