@@ -11,7 +11,9 @@
 // WRP and LSD departs from the hyperelastic law whatever the rotation.
 // Knob: the reference law (yeoh: the paper's C₁ = 1152, C₂ = 540 Pa; neo_hookean: the same small-strain
 // E and ν without Yeoh's C₂ stiffening), which separates warping's error from the law's nonlinearity.
-// Usage: bench_tissue_tongue [--tasks ABCDE] [--weighting normalised|chain|mean_mass] [--reference yeoh|neo_hookean]
+// Knob: the stand-in's shape (box, or fan: the reference mesh's topology, radial lines from the genial
+// tubercle; tissue/tongue.hpp).
+// Usage: bench_tissue_tongue [--shape box|fan] [--tasks ABCDE] [--weighting normalised|chain|mean_mass] [--reference yeoh|neo_hookean]
 //                            [--ref-dt 0.005] [--wrp-newton 1] [--activation-scale 1] [--duration 1.2]
 //                            [--poisson NU (all models; default the paper's 0.49)] [--csv out.csv]
 #include <omp.h>
@@ -33,8 +35,10 @@ int main(int argc, char** argv) {
   double ref_dt = 0.005;
   int wrp_newton = 1;
   double activation_scale = 1.0, duration_s = 1.2, poisson = 0.0;
+  TongueShape shape = TongueShape::kBox;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--tasks") && i + 1 < argc) tasks = argv[++i];
+    if (!std::strcmp(argv[i], "--shape") && i + 1 < argc) shape = std::strcmp(argv[++i], "fan") ? TongueShape::kBox : TongueShape::kFan;
     if (!std::strcmp(argv[i], "--weighting") && i + 1 < argc) weightings = {argv[++i]};
     if (!std::strcmp(argv[i], "--reference") && i + 1 < argc) references = {argv[++i]};
     if (!std::strcmp(argv[i], "--ref-dt") && i + 1 < argc) ref_dt = std::atof(argv[++i]);
@@ -45,7 +49,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--poisson") && i + 1 < argc) poisson = std::atof(argv[++i]);
   }
   omp_set_num_threads(1);
-  const Tongue tongue = make_tongue(1);
+  const Tongue tongue = make_tongue(1, shape);
   std::vector<std::string> task_names;
   for (char t : tasks) task_names.emplace_back(1, t);
   bench::Sweep sweep("tongue_table1", {{"reference", references}, {"weighting", weightings}, {"task", task_names}}, "m");

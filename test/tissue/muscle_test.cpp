@@ -7,6 +7,7 @@
 
 #include "fixtures.hpp"
 #include "tessera/common/error.hpp"
+#include "tessera/mesh/quality.hpp"
 #include "tessera/tissue/tongue.hpp"
 
 namespace tessera::tissue {
@@ -118,6 +119,45 @@ TEST(Muscle, ChainWeightingPullsWithTheActivationAtAnyRefinement) {
     ADD_FAILURE() << "a branching muscle was accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("fan' branch at node 1"), std::string::npos) << e.what();
+  }
+}
+
+// The fan-shaped stand-in (tongue.hpp, TongueShape::kFan): a valid tongue-sized mesh of the paper's
+// size, 126 fixed nodes (the paper: 117), every muscle a set of serial fibre chains, and the
+// genioglossus fibres radial: each chain runs from a fixed node on the 6 mm tubercle arc to a free
+// dorsum node, so the chain weighting pulls the dorsum towards the tubercle.
+TEST(Muscle, FanTongueGenioglossusRunsFromTheTubercleToTheDorsum) {
+  const Tongue tongue = make_tongue(1, TongueShape::kFan);
+  EXPECT_NO_THROW(mesh::validate(tongue.mesh, "fan tongue"));
+  ASSERT_EQ(tongue.mesh.num_tets(), 3600);
+  EXPECT_EQ(tongue.spec.fixed_nodes.size(), 126u);
+  const mesh::QualityReport q = mesh::quality(tongue.mesh);
+  EXPECT_NEAR(q.total_volume_m3, 67.15e-6, 0.01e-6);  // measured; the box stand-in: 86.9 cm³
+  EXPECT_GT(q.min_dihedral_deg.min, 15.0);
+  FemSpec s = tongue.spec;
+  s.material = tongue_material(MaterialLaw::kCorotational);
+  s.fibre_weighting = FibreWeighting::kChain;
+  const FemModel model = FemModel::build(tongue.mesh, s);  // chain weighting: throws on a branching muscle
+  std::vector<char> fixed(tongue.mesh.num_nodes(), 0);
+  for (int n : tongue.spec.fixed_nodes) fixed[n] = 1;
+  const Eigen::Vector3d tubercle(0.05, 0.0, 0.0);
+  auto radius_m = [&](int n) {
+    const Eigen::Vector3d d = tongue.mesh.positions_m.col(n) - tubercle;
+    return std::hypot(d.x(), d.z());
+  };
+  for (const auto& [name, lines] : {std::pair<const char*, int>{"genioglossus_posterior", 15}, {"genioglossus_anterior", 12}}) {
+    const MuscleSpec& m = tongue.spec.muscles[model.muscle_index(name)];
+    std::vector<int> degree(tongue.mesh.num_nodes(), 0);
+    for (const auto& [i, j] : m.edges) ++degree[i], ++degree[j];
+    int tubercle_ends = 0, dorsum_ends = 0;
+    for (int n = 0; n < tongue.mesh.num_nodes(); ++n) {
+      if (degree[n] != 1) continue;
+      if (fixed[n] && std::abs(radius_m(n) - 0.006) < 1e-12) ++tubercle_ends;
+      else if (!fixed[n] && radius_m(n) > 0.02) ++dorsum_ends;
+      else ADD_FAILURE() << name << ": chain end " << n << " at r = " << radius_m(n);
+    }
+    EXPECT_EQ(tubercle_ends, lines) << name;  // 5 (posterior) or 4 (anterior) radial lines, 3 across
+    EXPECT_EQ(dorsum_ends, tubercle_ends) << name;
   }
 }
 
