@@ -141,7 +141,9 @@ TEST(FemModel, LumpedMassSumsToDensityTimesVolumeForBothOrders) {
     FemBody body = make_body(box, s);
     EXPECT_NEAR(body.model().mass_kg.sum(), 1040 * 0.04 * 0.02 * 0.01, 1e-15);
     EXPECT_GT(body.model().mass_kg.minCoeff(), 0.0);
-    if (order == 1) EXPECT_NEAR(body.volume_m3(), 0.04 * 0.02 * 0.01, 1e-18);
+    if (order == 1) {
+      EXPECT_NEAR(body.volume_m3(), 0.04 * 0.02 * 0.01, 1e-18);
+    }
   }
 }
 
