@@ -16,7 +16,8 @@
                    advances until its 2.5 mm tip cap presses 1.5 mm into the fundus wall (tip z = 64 mm,
                    inner fundus at 65 mm, first touch at tip z = 62.5 mm) and withdraws;
                    /tessera/fluid/valve_cmd and pump_cmd: outflow shut (fill to 100 mmHg), both open at
-                   3 s, pump 80 mmHg at 4 s, both shut at 5 s.
+                   3 s, pump 80 mmHg at 4 s, both shut and the pump off at 5 s (the cavity then holds
+                   its pressure; a pump left on against shut valves only warns at every fluid step).
   hysteroscope_survey_poses.csv  the same scope poses (t_s from the bag's start, position, quaternion),
                    read by test/mesh/scope_path_test.cpp, which checks the path clears the wall.
 The motion is smooth (cosine ramps) so that the penalty contact's damping sees bounded velocities.
@@ -132,7 +133,7 @@ def scope_survey_motion(t):
 def write_hysteroscope_survey(out_dir, t0=1.0):
     from std_msgs.msg import Float64, Float64MultiArray
     commands = [(0.0, "valve_cmd", [1.0, 0.0]), (0.0, "pump_cmd", 13332.0), (3.0, "valve_cmd", [1.0, 1.0]),
-                (4.0, "pump_cmd", 10666.0), (5.0, "valve_cmd", [0.0, 0.0])]
+                (4.0, "pump_cmd", 10666.0), (5.0, "valve_cmd", [0.0, 0.0]), (5.0, "pump_cmd", 0.0)]
     with rosbag.Bag(os.path.join(out_dir, "hysteroscope_survey.bag"), "w") as bag, \
             open(os.path.join(out_dir, "hysteroscope_survey_poses.csv"), "w") as csv:
         csv.write("t_s,x_m,y_m,z_m,qw,qx,qy,qz\n")
