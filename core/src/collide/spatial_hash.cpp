@@ -317,6 +317,8 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
                       : model_.num_threads > 0                    ? model_.num_threads
                                                                   : omp_get_max_threads();
   vertex_bucket_.resize(num_vertices);
+  vertex_cell_.resize(num_vertices);
+  vertex_slot_.resize(num_vertices);
   vertices_.resize(num_vertices);
   for (std::vector<float>* column : {&vertex_x_, &vertex_y_, &vertex_z_}) column->resize(num_vertices + 8, 0.0f);
   vertex_index_.resize(num_vertices + 8, -1);
@@ -343,7 +345,6 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     };
 
     // Phase 1, vertex hashing: this thread's contiguous range of global vertices.
-    w.bucket_count.assign(n, 0);
     const long v_begin = num_vertices * tid / nt, v_end = num_vertices * (tid + 1) / nt;
     {
       int o = object_of(object_vertex_offset_, v_begin);
@@ -355,51 +356,39 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         std::int64_t c[3];
         for (int a = 0; a < 3; ++a)
           c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, p[a] * inv_l)));
-        const std::uint32_t b = fast_mod(hash_key(c[0], c[1], c[2]), M, n);
-        vertex_bucket_[gv] = b;
-        ++w.bucket_count[b];
+        vertex_bucket_[gv] = fast_mod(hash_key(c[0], c[1], c[2]), M, n);
+        vertex_cell_[gv] = cell_key(c[0], c[1], c[2]);
       }
     }
     end_phase(1);
 #pragma omp barrier
     if (tid == 0) wall_mark[0] = omp_get_wtime(), team = nt;
 
-    // Phase 2, table: bucket b holds thread 0's vertices in b, then thread 1's, …, i.e. increasing
-    // global index. Buckets are split among the threads for the prefix sum over (bucket, thread);
-    // each thread then scatters its own vertices.
+    // Phase 2, table: a counting sort by bucket. Its serial part, on one thread, is the bucket
+    // counts, their running sum and each vertex's slot: slots handed out from each bucket's end
+    // down, in decreasing global index, so a bucket lists its vertices in increasing global index
+    // (the same table for any thread count). It costs O(vertices + n) memory traffic on one core;
+    // per-thread counts summed across threads (tried first) moved O(threads · n) cache lines between
+    // the cores and made this phase 2.2× slower on two threads than on one. Each thread then fills
+    // its vertices' slots.
+    if (tid == 0) {
+      int* end_of = bucket_begin_.data();
+      std::fill(end_of, end_of + n + 1, 0);
+      for (long gv = 0; gv < num_vertices; ++gv) ++end_of[vertex_bucket_[gv]];
+      for (int b = 1; b <= n; ++b) end_of[b] += end_of[b - 1];   // end_of[b]: one past bucket b's last slot
+      for (long gv = num_vertices - 1; gv >= 0; --gv) vertex_slot_[gv] = --end_of[vertex_bucket_[gv]];
+      // Now bucket_begin_[b] is bucket b's first slot, and bucket_begin_[n] = vertices.
+    }
+#pragma omp barrier
     {
-      const int b_begin = static_cast<int>(static_cast<long>(n) * tid / nt);
-      const int b_end = static_cast<int>(static_cast<long>(n) * (tid + 1) / nt);
-      long sum = 0;
-      for (int b = b_begin; b < b_end; ++b)
-        for (int k = 0; k < nt; ++k) sum += workers_[k].bucket_count[b];
-      w.bucket_sum = sum;
-#pragma omp barrier
-      long at = 0;
-      for (int k = 0; k < tid; ++k) at += workers_[k].bucket_sum;
-      for (int b = b_begin; b < b_end; ++b) {
-        bucket_begin_[b] = static_cast<int>(at);
-        for (int k = 0; k < nt; ++k) {
-          int& count = workers_[k].bucket_count[b];
-          const int c = count;
-          count = static_cast<int>(at);
-          at += c;
-        }
-      }
-      if (tid == nt - 1) bucket_begin_[n] = static_cast<int>(at);
-#pragma omp barrier
       int o = object_of(object_vertex_offset_, v_begin);
       for (long gv = v_begin; gv < v_end; ++gv) {
         while (gv >= object_vertex_offset_[o + 1]) ++o;
         const double* p = positions_m[o]->col(gv - object_vertex_offset_[o]).data();
-        const int slot = w.bucket_count[vertex_bucket_[gv]]++;
+        const int slot = vertex_slot_[gv];
         detail::HashedVertex& h = vertices_[slot];
-        std::int64_t c[3];
-        for (int a = 0; a < 3; ++a) {
-          h.x[a] = p[a];
-          c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, p[a] * inv_l)));
-        }
-        h.cell = cell_key(c[0], c[1], c[2]);
+        for (int a = 0; a < 3; ++a) h.x[a] = p[a];
+        h.cell = vertex_cell_[gv];
         vertex_x_[slot] = to_float(p[0]);
         vertex_y_[slot] = to_float(p[1]);
         vertex_z_[slot] = to_float(p[2]);

@@ -10,16 +10,17 @@
 //         H(i, j, k) = [(i p1) xor (j p2) xor (k p3)] mod n,  p1 = 73856093, p2 = 19349663, p3 = 83492791
 //     (§4.2; products in 32-bit unsigned arithmetic, n a prime), the vertices then sorted by bucket
 //     with a counting sort into one flat array (positions and cells packed for the tet pass);
-//  2. tet pass — each tet's inflated bounding box and every cell it overlaps; each vertex of that
-//     cell's bucket that lies in that very cell (hash collisions dropped by one integer compare of
-//     packed cell indices, which also visits a vertex at most once per tet) and inside the box is
-//     tested with barycentric
-//     coordinates
+//  2. tet pass — each tet's inflated bounding box and every cell it overlaps; the vertices of that
+//     cell's bucket are filtered eight at a time (SSE2, float copies) for lying inside the box and
+//     not being a node of the tet, and each survivor that lies in that very cell (hash collisions
+//     dropped by one integer compare of packed cell indices, which also visits a vertex at most once
+//     per tet) and inside the exact box is tested with barycentric coordinates
 //         (λ1, λ2, λ3)ᵀ = D⁻¹ (p − x0),  D = [x1 − x0, x2 − x0, x3 − x0],  λ0 = 1 − λ1 − λ2 − λ3,
 //     inside iff every λ_k ≥ −tolerance (§4.3); D⁻¹ is formed only for tets that get such a vertex.
 // Both passes run on OpenMP threads in equal contiguous ranges (of vertices, of tets). The paper keeps
-// the hashing serial; here per-thread bucket counts, summed in thread order, give the same table for
-// any thread count. Each thread sorts its contacts, and the sorted lists are merged, so the contact
+// the hashing serial; here only the counting sort's counts and running sum are (one thread, O(vertices
+// + n)), and slots handed out in global index order give the same table for any thread count. Each
+// thread sorts its contacts, and the sorted lists are merged, so the contact
 // list is the brute-force one — ordered by vertex (object, index), then tet (object, index) — for any
 // cell size, table size and thread count. A vertex is not tested against the tets of its own object
 // that use it (so a conforming mesh shows no contacts with itself).
@@ -67,7 +68,8 @@ struct SpatialHashModel {
 };
 
 // What one detect() did, for benchmarks. Phases: 0 input check (serial), 1 vertex hashing, 2 table
-// (bucket prefix sums and scatter), 3 tet pass, 4 merge of the sorted contact lists (serial).
+// (counting sort: counts, running sum and slots on one thread, then the scatter), 3 tet pass, 4 merge
+// of the sorted contact lists (serial).
 struct SpatialHashStats {
   static constexpr int kPhases = 5;
   int threads = 0;                         // threads that ran the parallel phases
@@ -131,8 +133,6 @@ class SpatialHash {
  private:
   // One OpenMP thread's share of an update, reused between updates (no allocation once warm).
   struct alignas(64) Worker {
-    std::vector<int> bucket_count;   // per bucket: the thread's vertices in it; after the prefix sum, where they go
-    long bucket_sum = 0;             // vertices in this thread's bucket range (prefix sum)
     long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
     long error_tet = -1;             // first tet (global) this thread could not hash
     std::string error;
@@ -145,7 +145,9 @@ class SpatialHash {
   int table_size_ = 0;
   std::uint64_t table_size_inverse_ = 0;   // ⌊(2⁶⁴ − 1) / n⌋ + 1, for the remainder by multiplication
   std::vector<int> object_tet_offset_, object_vertex_offset_;
-  std::vector<std::uint32_t> vertex_bucket_;       // per global vertex
+  std::vector<std::uint32_t> vertex_bucket_;       // per global vertex: bucket,
+  std::vector<std::uint64_t> vertex_cell_;         //   packed cell
+  std::vector<int> vertex_slot_;                   //   and place in the table
   std::vector<int> bucket_begin_;                  // bucket b: vertices_[bucket_begin_[b] .. [b + 1])
   // The table's vertices, sorted by bucket, then global index. The tet pass's box filter reads eight
   // entries from a bucket's start in the float and index columns (each padded by 8 entries, so that
