@@ -4,6 +4,8 @@
 
 #include <filesystem>
 
+#include "tessera/common/error.hpp"
+#include "tessera/tissue/fem_body.hpp"
 #include "tessera/world/simulation.hpp"
 
 namespace tessera::world {
@@ -11,13 +13,13 @@ namespace {
 
 const std::filesystem::path kProbeScene = std::filesystem::path(TESSERA_DATA_DIR) / "scenes/tissue_probe.yaml";
 
-// DeformableBody::step_compliance_m_N against finite differences of the step itself: the probe
-// scene's block (corotational, cg_lagged) stepped 2 ms from rest with a contact spring at a top node,
-// once as is and once with 10 mN more on one DOF of each listed node. The linearised implicit step is
-// linear in its external force, so (x' − x) / δ must equal C's column to the solver tolerance.
-TEST(TissueStepCompliance, EqualsThePerturbedStepsResponse) {
+// DeformableBody::static_compliance_m_N against finite differences of static equilibria: the probe
+// scene's block (corotational, bottom glued) with gravity cancelled, solved once unloaded and once
+// with 10 µN on one DOF of a listed node; at 10 µN the displacement is ~0.5 µm, where the warped law is
+// linear to ~1e-4, so (x' − x) / δ must equal C's column.
+TEST(TissueStaticCompliance, EqualsTheStaticResponseToASmallForce) {
   Simulation sim(scene::load_scene_file(kProbeScene), builtin_registry());
-  tissue::DeformableBody& body = *sim.tissue();
+  auto& body = dynamic_cast<tissue::FemBody&>(*sim.tissue());
   const Eigen::Matrix3Xd& X = body.rest_mesh().positions_m;
   auto nearest = [&](const Eigen::Vector3d& p) {
     Eigen::Index best;
@@ -26,35 +28,32 @@ TEST(TissueStepCompliance, EqualsThePerturbedStepsResponse) {
   };
   const int top = nearest({0.02, 0.02, 0.02}), side = nearest({0.025, 0.02, 0.02}), base = nearest({0.02, 0.02, 0.0});
   const std::vector<int> nodes = {top, side, base};
-  const Eigen::Vector3d n(0.0, 0.0, 1.0);
-  const double h = 0.002, delta = 0.01;
-  auto step_with = [&](int node, int axis) {
+  const double delta = 1e-5;
+  auto equilibrium_with = [&](int node, int axis) {
     body.reset();
-    Eigen::Matrix3Xd f = Eigen::Matrix3Xd::Zero(3, X.cols());
-    f(2, top) = 0.05;
+    Eigen::Matrix3Xd f = -body.model().gravity_force_N;
     if (node >= 0) f(axis, node) += delta;
     body.set_external_forces(f);
-    body.set_external_stiffness({top}, {500.0 * n * n.transpose()}, {0.05 * n * n.transpose()});
-    body.step(h);
+    body.solve_static(3, 1e-9);
     return Eigen::Matrix3Xd(body.positions_m());
   };
-  const Eigen::Matrix3Xd x = step_with(-1, 0);
-  const Eigen::MatrixXd C = body.step_compliance_m_N(nodes);
+  const Eigen::Matrix3Xd x = equilibrium_with(-1, 0);
+  const Eigen::MatrixXd C = body.static_compliance_m_N(nodes);
   ASSERT_EQ(C.rows(), 9);
   ASSERT_EQ(C.cols(), 9);
-  EXPECT_LT((C - C.transpose()).norm(), 1e-6 * C.norm());  // h² S⁻¹ is symmetric
-  EXPECT_EQ((C.block<3, 9>(6, 0).norm()), 0.0);  // the glued base node does not move
-  for (int col = 0; col < 6; ++col) {
-    const Eigen::Matrix3Xd dx = (step_with(nodes[col / 3], col % 3) - x) / delta;
+  EXPECT_LT((C - C.transpose()).norm(), 1e-9 * C.norm());  // K⁻¹ is symmetric
+  EXPECT_EQ((C.block<3, 9>(6, 0).norm()), 0.0);            // the glued base node does not move
+  for (const int col : {0, 2, 4, 5}) {  // top x and z, side y and z
+    const Eigen::Matrix3Xd du = (equilibrium_with(nodes[col / 3], col % 3) - x) / delta;
     Eigen::VectorXd fd(9);
-    for (int a = 0; a < 3; ++a) fd.segment<3>(3 * a) = dx.col(nodes[a]);
-    EXPECT_LT((fd - C.col(col)).norm(), 1e-4 * C.col(col).norm()) << "column " << col;
+    for (int a = 0; a < 3; ++a) fd.segment<3>(3 * a) = du.col(nodes[a]);
+    EXPECT_LT((fd - C.col(col)).norm(), 1e-3 * C.col(col).norm()) << "column " << col;
   }
-  // The contact spring at the top node stiffens its normal response: far less than the side node's.
-  EXPECT_LT(C(2, 2), 0.5 * C(5, 5));
-  EXPECT_THROW(body.step_compliance_m_N({-1}), Error);
-  body.reset();
-  EXPECT_THROW(body.step_compliance_m_N(nodes), Error);  // no step since reset
+  // A top node under a vertical force yields tens of N/m: 1/C_zz within the block's 10–100 N/m.
+  EXPECT_GT(1.0 / C(2, 2), 10.0);
+  EXPECT_LT(1.0 / C(2, 2), 100.0);
+  EXPECT_TRUE((body.static_compliance_m_N({side, top}).block<3, 3>(3, 0) == C.block<3, 3>(0, 3)));  // any node order
+  EXPECT_THROW(body.static_compliance_m_N({-1}), Error);
 }
 
 }  // namespace

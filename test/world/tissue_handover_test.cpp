@@ -102,7 +102,7 @@ class GatedTissue final : public tissue::DeformableBody {
                               const std::vector<Eigen::Matrix3d>& d) override {
     inner_->set_external_stiffness(n, k, d);
   }
-  Eigen::MatrixXd step_compliance_m_N(const std::vector<int>& nodes) override { return inner_->step_compliance_m_N(nodes); }
+  Eigen::MatrixXd static_compliance_m_N(const std::vector<int>& nodes) override { return inner_->static_compliance_m_N(nodes); }
   const Eigen::Matrix3Xi& surface_triangles() const override { return inner_->surface_triangles(); }
   const std::vector<int>& surface_nodes() const override { return inner_->surface_nodes(); }
   double kinetic_energy_J() const override { return inner_->kinetic_energy_J(); }

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <unordered_map>
 
 #include "tessera/common/error.hpp"
 
@@ -107,7 +109,10 @@ struct FemBody::Work {
   FemEvaluation ev;
   solve::SparseMatrix K, K0, Kf, S, A;  // full stiffness, start-of-step stiffness, fibres, full system, reduced
   Vec rhs, guess;
-  double step_dt_s = 0.0;  // h of the last step (0 before the first): its matrix is what `solver` holds
+  // static_compliance_m_N: the factor of the reduced K(X) and K(X)⁻¹'s columns (3n × 3) per node.
+  std::optional<solve::LinearSolver> rest_solver;
+  solve::SparseMatrix rest_K;
+  std::unordered_map<int, Eigen::Matrix<double, Eigen::Dynamic, 3>> rest_columns;
   explicit Work(const solve::SolverOptions& o) : solver(o) {}
 };
 
@@ -147,7 +152,6 @@ void FemBody::reset() {
   state_.activation_N = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(model_.muscle_names.size()));
   state_.time_s = 0.0;
   state_.reaction_force_N = Eigen::Matrix3Xd::Zero(3, n);
-  work_->step_dt_s = 0.0;
 }
 
 void FemBody::set_external_forces(const Eigen::Matrix3Xd& force_N) {
@@ -357,7 +361,6 @@ StepReport FemBody::step(double dt_s) {
     state_.time_s += h;
     report.inverted_elements = ev.inverted_elements;
     check_finite_state();
-    w.step_dt_s = h;
     return report;
   }
 
@@ -465,7 +468,6 @@ StepReport FemBody::step(double dt_s) {
   state_.velocities_m_s = y;
   state_.time_s += h;
   check_finite_state();
-  w.step_dt_s = h;
   if (m.spec.material.law == MaterialLaw::kNeoHookean || m.spec.material.law == MaterialLaw::kYeoh) {
     const FemEvaluation ev = evaluate(state_.positions_m, false);
     if (ev.invalid_element >= 0)
@@ -474,35 +476,40 @@ StepReport FemBody::step(double dt_s) {
   return report;
 }
 
-Eigen::MatrixXd FemBody::step_compliance_m_N(const std::vector<int>& nodes) {
+Eigen::MatrixXd FemBody::static_compliance_m_N(const std::vector<int>& nodes) {
   const FemModel& m = model_;
   Work& w = *work_;
-  const double h = w.step_dt_s;
-  if (!(h > 0.0)) fail("step compliance before the first step", "step_compliance_m_N");
   for (const int i : nodes)
-    if (i < 0 || i >= m.num_nodes()) fail("step compliance node out of range", "step_compliance_m_N", i);
-  const int k = static_cast<int>(nodes.size());
-  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(3 * k, 3 * k);
+    if (i < 0 || i >= m.num_nodes()) fail("static compliance node out of range", "static_compliance_m_N", i);
   const auto& red = m.reduced;
-  if (options_.integrator == Integrator::kSymplecticEuler) {
-    for (int a = 0; a < k; ++a)
-      for (int q = 0; q < 3; ++q)
-        if (!m.fixed_dof[3 * nodes[a] + q]) C(3 * a + q, 3 * a + q) = h * h / m.mass_kg(nodes[a]);
-    return C;
+  if (!w.rest_solver) {
+    w.rest_K = red.zero;
+    red.gather(evaluate(m.rest_positions_m, true).stiffness, w.rest_K);
+    solve::LinearSolver solver(solve::SolverOptions{solve::SolverKind::kCholmod});
+    solver.analyze(w.rest_K);
+    solver.factorize(w.rest_K);  // Error if singular (no Dirichlet support)
+    w.rest_solver.emplace(std::move(solver));
   }
-  // Backward Euler: the force enters the right side as h f, and x = x⁰ + h y, so ∂x/∂f = h² S⁻¹.
+  if (w.rest_columns.size() + nodes.size() > 64) w.rest_columns.clear();
   Vec b = Vec::Zero(static_cast<Eigen::Index>(red.free_dofs.size())), z;
-  for (int col = 0; col < 3 * k; ++col) {
-    const int jf = red.free_dof_index[3 * nodes[col / 3] + col % 3];
-    if (jf < 0) continue;
-    b(jf) = 1.0;
-    z.setZero(b.size());
-    w.solver.solve(b, z);
-    b(jf) = 0.0;
-    for (int row = 0; row < 3 * k; ++row) {
-      const int rf = red.free_dof_index[3 * nodes[row / 3] + row % 3];
-      if (rf >= 0) C(row, col) = h * h * z(rf);
+  for (const int j : nodes) {
+    if (w.rest_columns.count(j)) continue;
+    Eigen::Matrix<double, Eigen::Dynamic, 3> cols = Eigen::Matrix<double, Eigen::Dynamic, 3>::Zero(3 * m.num_nodes(), 3);
+    for (int q = 0; q < 3; ++q) {
+      const int jf = red.free_dof_index[3 * j + q];
+      if (jf < 0) continue;
+      b(jf) = 1.0;
+      w.rest_solver->solve(b, z);
+      b(jf) = 0.0;
+      for (int rf = 0; rf < b.size(); ++rf) cols(red.free_dofs[rf], q) = z(rf);
     }
+    w.rest_columns.emplace(j, std::move(cols));
+  }
+  const int k = static_cast<int>(nodes.size());
+  Eigen::MatrixXd C(3 * k, 3 * k);
+  for (int b_ = 0; b_ < k; ++b_) {
+    const auto& cols = w.rest_columns.at(nodes[b_]);
+    for (int a = 0; a < k; ++a) C.block<3, 3>(3 * a, 3 * b_) = cols.middleRows<3>(3 * nodes[a]);
   }
   return C;
 }
@@ -525,7 +532,6 @@ StepReport FemBody::solve_static(int max_iterations, double tolerance) {
   };
   w.rhs.resize(nf);
   w.guess.resize(nf);
-  w.step_dt_s = 0.0;  // the solver will hold the static tangent, not a step's matrix
   FemEvaluation ev = evaluate(x, true);
   if (ev.invalid_element >= 0) fail("element inverted (J <= 0) in the initial configuration", "positions_m", ev.invalid_element);
   // Residual scale: the applied loads, muscle fibres included (an activated muscle is the only load

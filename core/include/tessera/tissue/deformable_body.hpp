@@ -49,13 +49,14 @@ class DeformableBody {
   // out of range or a non-finite block are an Error naming the node.
   virtual void set_external_stiffness(const std::vector<int>& nodes, const std::vector<Eigen::Matrix3d>& stiffness_N_m,
                                       const std::vector<Eigen::Matrix3d>& damping_N_s_m) = 0;
-  // The response of the last step() to its external force: the 3×3 blocks C_ij = ∂x_i/∂f_j [m/N] of
-  // the end-of-step positions with respect to a constant force added on node j over that step, for
-  // i, j in `nodes` (3k × 3k, block (a, b) at rows 3a…3a+2, columns 3b…3b+2; zero on Dirichlet DOFs).
-  // Backward Euler: C = h² S⁻¹ restricted to the nodes, S the step's system matrix (external
-  // stiffness included), solved with the step's factor. The contact's local model between tissue
-  // updates uses it (world::Simulation). Error before the first step or for a node out of range.
-  virtual Eigen::MatrixXd step_compliance_m_N(const std::vector<int>& nodes) = 0;
+  // The static compliance of the body at rest: the 3×3 blocks C_ij = ∂u_i/∂f_j [m/N] of the
+  // equilibrium displacement of node i under a force on node j, K(X)⁻¹ restricted to `nodes` (3k × 3k,
+  // block (a, b) at rows 3a…3a+2, columns 3b…3b+2; zero on Dirichlet DOFs), K(X) the elastic stiffness
+  // at the rest configuration. The contact's local model between tissue updates uses it
+  // (collide/penalty_contact.hpp). Not const (a body may factorise K(X) and cache columns on first
+  // use): call it from the thread that steps the body. Error for a node out of range or a singular
+  // K(X) (a body without Dirichlet support).
+  virtual Eigen::MatrixXd static_compliance_m_N(const std::vector<int>& nodes) = 0;
 
   // Boundary surface: triangles index into surface_nodes(), whose entries are node indices.
   virtual const Eigen::Matrix3Xi& surface_triangles() const = 0;

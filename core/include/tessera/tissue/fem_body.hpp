@@ -74,10 +74,9 @@ class FemBody : public DeformableBody {
   // h²λ_max(K_i)/m_i + 2hλ_max(D_i)/m_i ≥ 4 (the single damped oscillator's bound, so necessary only).
   void set_external_stiffness(const std::vector<int>& nodes, const std::vector<Eigen::Matrix3d>& stiffness_N_m,
                               const std::vector<Eigen::Matrix3d>& damping_N_s_m) override;
-  // Implicit Euler: h² S⁻¹ by one solve per DOF of `nodes` with the last Newton iterate's matrix
-  // (the configured solver: cg_lagged runs CG preconditioned by its factor). Symplectic Euler:
-  // x⁺ = x + h(ẋ + h M⁻¹ f), so C = h² M⁻¹ on the diagonal blocks.
-  Eigen::MatrixXd step_compliance_m_N(const std::vector<int>& nodes) override;
+  // K(X) (the elastic part, no fibres) is factorised by CHOLMOD on first use; a node's three columns
+  // of K(X)⁻¹ are solved once and cached (up to 64 nodes, then the cache starts over).
+  Eigen::MatrixXd static_compliance_m_N(const std::vector<int>& nodes) override;
   const Eigen::Matrix3Xi& surface_triangles() const override { return model_.surface_triangles; }
   const std::vector<int>& surface_nodes() const override { return model_.surface_nodes; }
   double kinetic_energy_J() const override;
