@@ -316,13 +316,6 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
   const int threads = num_vertices + num_tets < kMinParallelItems ? 1
                       : model_.num_threads > 0                    ? model_.num_threads
                                                                   : omp_get_max_threads();
-  vertex_bucket_.resize(num_vertices);
-  vertex_cell_.resize(num_vertices);
-  vertex_slot_.resize(num_vertices);
-  vertices_.resize(num_vertices);
-  for (std::vector<float>* column : {&vertex_x_, &vertex_y_, &vertex_z_}) column->resize(num_vertices + 8, 0.0f);
-  vertex_index_.resize(num_vertices + 8, -1);
-  bucket_begin_.resize(n + 1);
   if (static_cast<int>(workers_.size()) < threads) workers_.resize(threads);
   stats_ = SpatialHashStats{};
   stats_.wall_s[0] = omp_get_wtime() - wall0;
@@ -344,59 +337,60 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       return static_cast<int>(std::upper_bound(offset.begin(), offset.end(), global) - offset.begin()) - 1;
     };
 
-    // Phase 1, vertex hashing: this thread's contiguous range of global vertices.
-    const long v_begin = num_vertices * tid / nt, v_end = num_vertices * (tid + 1) / nt;
-    {
-      int o = object_of(object_vertex_offset_, v_begin);
-      for (long gv = v_begin; gv < v_end; ++gv) {
-        while (gv >= object_vertex_offset_[o + 1]) ++o;
-        const double* p = positions_m[o]->col(gv - object_vertex_offset_[o]).data();
+    // Phases 1 and 2 build the table, every thread its own copy from all vertices (the paper keeps
+    // the hashing serial; here it is serial on each thread). One table written by all threads and
+    // read by all moved it between the cores' caches every update: on two threads the table phase
+    // took 2.3× its one-thread time and the tet pass 1.16× half its one-thread time (3 polyps
+    // scene), where the copy costs every thread 0.08 ms and no barrier.
+    w.vertex_bucket.resize(num_vertices);
+    w.vertex_cell.resize(num_vertices);
+    w.vertices.resize(num_vertices);
+    for (std::vector<float>* column : {&w.vertex_x, &w.vertex_y, &w.vertex_z}) column->resize(num_vertices + 8, 0.0f);
+    w.vertex_index.resize(num_vertices + 8, -1);
+    w.bucket_begin.resize(n + 1);
+
+    // Phase 1, vertex hashing.
+    for (int o = 0; o < num_objects; ++o) {
+      const Eigen::Matrix3Xd& x = *positions_m[o];
+      for (int i = 0; i < x.cols(); ++i) {
+        const long gv = object_vertex_offset_[o] + i;
         // A vertex beyond the cells any tet may reach (checked below) is clamped to them: no tet
         // holds it, and the clamp keeps the conversion to an integer defined.
         std::int64_t c[3];
         for (int a = 0; a < 3; ++a)
-          c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, p[a] * inv_l)));
-        vertex_bucket_[gv] = fast_mod(hash_key(c[0], c[1], c[2]), M, n);
-        vertex_cell_[gv] = cell_key(c[0], c[1], c[2]);
+          c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, x(a, i) * inv_l)));
+        w.vertex_bucket[gv] = fast_mod(hash_key(c[0], c[1], c[2]), M, n);
+        w.vertex_cell[gv] = cell_key(c[0], c[1], c[2]);
       }
     }
     end_phase(1);
-#pragma omp barrier
     if (tid == 0) wall_mark[0] = omp_get_wtime(), team = nt;
 
-    // Phase 2, table: a counting sort by bucket. Its serial part, on one thread, is the bucket
-    // counts, their running sum and each vertex's slot: slots handed out from each bucket's end
-    // down, in decreasing global index, so a bucket lists its vertices in increasing global index
-    // (the same table for any thread count). It costs O(vertices + n) memory traffic on one core;
-    // per-thread counts summed across threads (tried first) moved O(threads · n) cache lines between
-    // the cores and made this phase 2.2× slower on two threads than on one. Each thread then fills
-    // its vertices' slots.
-    if (tid == 0) {
-      int* end_of = bucket_begin_.data();
-      std::fill(end_of, end_of + n + 1, 0);
-      for (long gv = 0; gv < num_vertices; ++gv) ++end_of[vertex_bucket_[gv]];
-      for (int b = 1; b <= n; ++b) end_of[b] += end_of[b - 1];   // end_of[b]: one past bucket b's last slot
-      for (long gv = num_vertices - 1; gv >= 0; --gv) vertex_slot_[gv] = --end_of[vertex_bucket_[gv]];
-      // Now bucket_begin_[b] is bucket b's first slot, and bucket_begin_[n] = vertices.
-    }
-#pragma omp barrier
+    // Phase 2, table: a counting sort by bucket — counts, their running sum, then slots handed out
+    // from each bucket's end down in decreasing global index, so a bucket lists its vertices in
+    // increasing global index.
     {
-      int o = object_of(object_vertex_offset_, v_begin);
-      for (long gv = v_begin; gv < v_end; ++gv) {
-        while (gv >= object_vertex_offset_[o + 1]) ++o;
-        const double* p = positions_m[o]->col(gv - object_vertex_offset_[o]).data();
-        const int slot = vertex_slot_[gv];
-        detail::HashedVertex& h = vertices_[slot];
-        for (int a = 0; a < 3; ++a) h.x[a] = p[a];
-        h.cell = vertex_cell_[gv];
-        vertex_x_[slot] = to_float(p[0]);
-        vertex_y_[slot] = to_float(p[1]);
-        vertex_z_[slot] = to_float(p[2]);
-        vertex_index_[slot] = static_cast<int>(gv);
+      int* end_of = w.bucket_begin.data();
+      std::fill(end_of, end_of + n + 1, 0);
+      for (long gv = 0; gv < num_vertices; ++gv) ++end_of[w.vertex_bucket[gv]];
+      for (int b = 1; b <= n; ++b) end_of[b] += end_of[b - 1];   // end_of[b]: one past bucket b's last slot
+      for (int o = num_objects - 1; o >= 0; --o) {
+        const Eigen::Matrix3Xd& x = *positions_m[o];
+        for (int i = static_cast<int>(x.cols()) - 1; i >= 0; --i) {
+          const long gv = object_vertex_offset_[o] + i;
+          const int slot = --end_of[w.vertex_bucket[gv]];
+          detail::HashedVertex& h = w.vertices[slot];
+          for (int a = 0; a < 3; ++a) h.x[a] = x(a, i);
+          h.cell = w.vertex_cell[gv];
+          w.vertex_x[slot] = to_float(x(0, i));
+          w.vertex_y[slot] = to_float(x(1, i));
+          w.vertex_z[slot] = to_float(x(2, i));
+          w.vertex_index[slot] = static_cast<int>(gv);
+        }
       }
+      // Now bucket_begin[b] is bucket b's first slot, and bucket_begin[n] = vertices.
     }
     end_phase(2);
-#pragma omp barrier
     if (tid == 0) wall_mark[1] = omp_get_wtime();
 
     // Phase 3, tet pass: this thread's contiguous range of global tets.
@@ -406,10 +400,10 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     {
       const long t_begin = num_tets * tid / nt, t_end = num_tets * (tid + 1) / nt;
       long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
-      const detail::HashedVertex* table = vertices_.data();
-      const float *table_x = vertex_x_.data(), *table_y = vertex_y_.data(), *table_z = vertex_z_.data();
-      const int* table_index = vertex_index_.data();
-      const int* begin_of = bucket_begin_.data();
+      const detail::HashedVertex* table = w.vertices.data();
+      const float *table_x = w.vertex_x.data(), *table_y = w.vertex_y.data(), *table_z = w.vertex_z.data();
+      const int* table_index = w.vertex_index.data();
+      const int* begin_of = w.bucket_begin.data();
       int o = object_of(object_tet_offset_, t_begin);
       for (long g = t_begin; g < t_end; ++g) {
         while (g >= object_tet_offset_[o + 1]) ++o;

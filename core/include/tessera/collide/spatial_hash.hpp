@@ -17,10 +17,9 @@
 //     per tet) and inside the exact box is tested with barycentric coordinates
 //         (λ1, λ2, λ3)ᵀ = D⁻¹ (p − x0),  D = [x1 − x0, x2 − x0, x3 − x0],  λ0 = 1 − λ1 − λ2 − λ3,
 //     inside iff every λ_k ≥ −tolerance (§4.3); D⁻¹ is formed only for tets that get such a vertex.
-// Both passes run on OpenMP threads in equal contiguous ranges (of vertices, of tets). The paper keeps
-// the hashing serial; here only the counting sort's counts and running sum are (one thread, O(vertices
-// + n)), and slots handed out in global index order give the same table for any thread count. Each
-// thread sorts its contacts, and the sorted lists are merged, so the contact
+// The tet pass runs on OpenMP threads in equal contiguous ranges of tets; the paper keeps the hashing
+// serial, and here each thread hashes all vertices into its own copy of the table (O(vertices + n),
+// no shared writes, no barrier), the same table for any thread count. Each thread sorts its contacts, and the sorted lists are merged, so the contact
 // list is the brute-force one — ordered by vertex (object, index), then tet (object, index) — for any
 // cell size, table size and thread count. A vertex is not tested against the tets of its own object
 // that use it (so a conforming mesh shows no contacts with itself).
@@ -67,9 +66,9 @@ struct SpatialHashModel {
   int num_threads = 0;                    // 0: OpenMP's default
 };
 
-// What one detect() did, for benchmarks. Phases: 0 input check (serial), 1 vertex hashing, 2 table
-// (counting sort: counts, running sum and slots on one thread, then the scatter), 3 tet pass, 4 merge
-// of the sorted contact lists (serial).
+// What one detect() did, for benchmarks. Phases: 0 input check (serial), 1 vertex hashing and 2 table
+// (counting sort), both on every thread for its own copy, 3 tet pass, 4 merge of the sorted contact
+// lists (serial).
 struct SpatialHashStats {
   static constexpr int kPhases = 5;
   int threads = 0;                         // threads that ran the parallel phases
@@ -134,6 +133,16 @@ class SpatialHash {
   // One OpenMP thread's share of an update, reused between updates (no allocation once warm).
   struct alignas(64) Worker {
     long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
+    // The thread's copy of the table. Per global vertex: bucket and packed cell. Per bucket b: its
+    // vertices are [bucket_begin[b], bucket_begin[b + 1]) of the table's vertices, sorted by bucket,
+    // then global index: records for the exact test, float and index columns for the box filter
+    // (padded by 8 entries, so the filter's eight-wide read at a bucket's start stays inside).
+    std::vector<std::uint32_t> vertex_bucket;
+    std::vector<std::uint64_t> vertex_cell;
+    std::vector<int> bucket_begin;
+    std::vector<detail::HashedVertex> vertices;
+    std::vector<float> vertex_x, vertex_y, vertex_z;
+    std::vector<int> vertex_index;   // global index (object offset + node)
     long error_tet = -1;             // first tet (global) this thread could not hash
     std::string error;
     double cpu_s[SpatialHashStats::kPhases] = {};
@@ -145,16 +154,6 @@ class SpatialHash {
   int table_size_ = 0;
   std::uint64_t table_size_inverse_ = 0;   // ⌊(2⁶⁴ − 1) / n⌋ + 1, for the remainder by multiplication
   std::vector<int> object_tet_offset_, object_vertex_offset_;
-  std::vector<std::uint32_t> vertex_bucket_;       // per global vertex: bucket,
-  std::vector<std::uint64_t> vertex_cell_;         //   packed cell
-  std::vector<int> vertex_slot_;                   //   and place in the table
-  std::vector<int> bucket_begin_;                  // bucket b: vertices_[bucket_begin_[b] .. [b + 1])
-  // The table's vertices, sorted by bucket, then global index. The tet pass's box filter reads eight
-  // entries from a bucket's start in the float and index columns (each padded by 8 entries, so that
-  // stays inside even at the last bucket), and the exact test the records.
-  std::vector<detail::HashedVertex> vertices_;
-  std::vector<float> vertex_x_, vertex_y_, vertex_z_;
-  std::vector<int> vertex_index_;                  // global index (object offset + node)
   std::vector<Worker> workers_;
   std::vector<VertexTetContact> merged_;
   SpatialHashStats stats_;
