@@ -347,6 +347,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     w.vertices.resize(num_vertices);
     for (std::vector<float>* column : {&w.vertex_x, &w.vertex_y, &w.vertex_z}) column->resize(num_vertices + 8, 0.0f);
     w.vertex_index.resize(num_vertices + 8, -1);
+    w.vertex_slot.resize(num_vertices);
     w.bucket_begin.resize(n + 1);
 
     // Phase 1, vertex hashing.
@@ -386,6 +387,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
           w.vertex_y[slot] = to_float(x(1, i));
           w.vertex_z[slot] = to_float(x(2, i));
           w.vertex_index[slot] = static_cast<int>(gv);
+          w.vertex_slot[gv] = slot;
         }
       }
       // Now bucket_begin[b] is bucket b's first slot, and bucket_begin[n] = vertices.
@@ -401,7 +403,8 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       const long t_begin = num_tets * tid / nt, t_end = num_tets * (tid + 1) / nt;
       long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
       const detail::HashedVertex* table = w.vertices.data();
-      const float *table_x = w.vertex_x.data(), *table_y = w.vertex_y.data(), *table_z = w.vertex_z.data();
+      float* table_x = w.vertex_x.data();
+      const float *table_y = w.vertex_y.data(), *table_z = w.vertex_z.data();
       const int* table_index = w.vertex_index.data();
       const int* begin_of = w.bucket_begin.data();
       int o = object_of(object_tet_offset_, t_begin);
@@ -440,22 +443,25 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         const int vo = object_vertex_offset_[o];
         const int other_begin = topo.self_collision ? 0 : vo, other_end = topo.self_collision ? 0 : object_vertex_offset_[o + 1];
         const double lo_x = lo.x(), lo_y = lo.y(), lo_z = lo.z(), hi_x = hi.x(), hi_y = hi.y(), hi_z = hi.z();
-        // The filter's operands, broadcast to the four lanes: the float box and the tet's nodes.
+        // The filter's operands, broadcast to the four lanes: the float box.
         const __m128 flo_x = _mm_set1_ps(to_float(lo_x)), flo_y = _mm_set1_ps(to_float(lo_y)),
                      flo_z = _mm_set1_ps(to_float(lo_z)), fhi_x = _mm_set1_ps(to_float(hi_x)),
                      fhi_y = _mm_set1_ps(to_float(hi_y)), fhi_z = _mm_set1_ps(to_float(hi_z));
-        const __m128i own0 = _mm_set1_epi32(vo + n0), own1 = _mm_set1_epi32(vo + n1), own2 = _mm_set1_epi32(vo + n2),
-                      own3 = _mm_set1_epi32(vo + n3);
-        // Bits 0–3: the table entries e .. e + 3 inside the float box and not a node of the tet.
+        // The tet's own nodes are hidden from the filter for the tet's duration: their float x in
+        // this thread's copy of the table is NaN, which fails every comparison (four stores and four
+        // restores per tet, where comparing every lane's index with the four nodes cost 9 of the
+        // filter's 24 instructions per four vertices).
+        const int own_slot[4] = {w.vertex_slot[vo + n0], w.vertex_slot[vo + n1], w.vertex_slot[vo + n2],
+                                 w.vertex_slot[vo + n3]};
+        float own_x[4];
+        for (int a = 0; a < 4; ++a)
+          own_x[a] = table_x[own_slot[a]], table_x[own_slot[a]] = std::numeric_limits<float>::quiet_NaN();
+        // Bits 0–3: the table entries e .. e + 3 inside the float box (own nodes never are).
         auto filter4 = [&](int e) {
           const __m128 px = _mm_loadu_ps(table_x + e), py = _mm_loadu_ps(table_y + e), pz = _mm_loadu_ps(table_z + e);
-          const __m128 in_box = _mm_and_ps(_mm_and_ps(_mm_and_ps(_mm_cmpge_ps(px, flo_x), _mm_cmple_ps(px, fhi_x)),
-                                                      _mm_and_ps(_mm_cmpge_ps(py, flo_y), _mm_cmple_ps(py, fhi_y))),
-                                           _mm_and_ps(_mm_cmpge_ps(pz, flo_z), _mm_cmple_ps(pz, fhi_z)));
-          const __m128i id = _mm_loadu_si128(reinterpret_cast<const __m128i*>(table_index + e));
-          const __m128i own = _mm_or_si128(_mm_or_si128(_mm_cmpeq_epi32(id, own0), _mm_cmpeq_epi32(id, own1)),
-                                           _mm_or_si128(_mm_cmpeq_epi32(id, own2), _mm_cmpeq_epi32(id, own3)));
-          return _mm_movemask_ps(_mm_andnot_ps(_mm_castsi128_ps(own), in_box));
+          return _mm_movemask_ps(_mm_and_ps(_mm_and_ps(_mm_and_ps(_mm_cmpge_ps(px, flo_x), _mm_cmple_ps(px, fhi_x)),
+                                                       _mm_and_ps(_mm_cmpge_ps(py, flo_y), _mm_cmple_ps(py, fhi_y))),
+                                            _mm_and_ps(_mm_cmpge_ps(pz, flo_z), _mm_cmple_ps(pz, fhi_z))));
         };
         // One flat loop over the box's cells, (i, j, k) advanced like an odometer without branches:
         // nested loops of 1–3 trips each cost a mispredicted exit per level.
@@ -508,6 +514,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
             }
           } while ((e += 8) < e_end && frame_state >= 0);
         }
+        for (int a = 0; a < 4; ++a) table_x[own_slot[a]] = own_x[a];
       }
       w.tet_cells = tet_cells;
       w.bucket_vertices = bucket_vertices;

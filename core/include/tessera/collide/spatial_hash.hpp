@@ -143,6 +143,7 @@ class SpatialHash {
     std::vector<detail::HashedVertex> vertices;
     std::vector<float> vertex_x, vertex_y, vertex_z;
     std::vector<int> vertex_index;   // global index (object offset + node)
+    std::vector<int> vertex_slot;    // per global vertex: its place in the table
     long error_tet = -1;             // first tet (global) this thread could not hash
     std::string error;
     double cpu_s[SpatialHashStats::kPhases] = {};
