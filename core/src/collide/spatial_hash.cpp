@@ -346,7 +346,6 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     w.vertex_cell.resize(num_vertices);
     w.vertices.resize(num_vertices);
     for (std::vector<float>* column : {&w.vertex_x, &w.vertex_y, &w.vertex_z}) column->resize(num_vertices + 8, 0.0f);
-    w.vertex_index.resize(num_vertices + 8, -1);
     w.vertex_slot.resize(num_vertices);
     w.bucket_begin.resize(n + 1);
 
@@ -386,7 +385,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
           w.vertex_x[slot] = to_float(x(0, i));
           w.vertex_y[slot] = to_float(x(1, i));
           w.vertex_z[slot] = to_float(x(2, i));
-          w.vertex_index[slot] = static_cast<int>(gv);
+          h.vertex = static_cast<int>(gv);
           w.vertex_slot[gv] = slot;
         }
       }
@@ -405,7 +404,6 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       const detail::HashedVertex* table = w.vertices.data();
       float* table_x = w.vertex_x.data();
       const float *table_y = w.vertex_y.data(), *table_z = w.vertex_z.data();
-      const int* table_index = w.vertex_index.data();
       const int* begin_of = w.bucket_begin.data();
       int o = object_of(object_tet_offset_, t_begin);
       for (long g = t_begin; g < t_end; ++g) {
@@ -492,7 +490,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
               lanes &= lanes - 1;
               ++box_hits;
               const detail::HashedVertex& v = table[slot];
-              const int vertex = table_index[slot];
+              const int vertex = v.vertex;
               // Another cell of this bucket (a hash collision) is skipped: the visit of its own cell,
               // which the box covers if the vertex is inside, tests it, so each vertex once per tet.
               if (v.cell != key || (vertex >= other_begin && vertex < other_end) || !(v.x[0] >= lo_x) ||

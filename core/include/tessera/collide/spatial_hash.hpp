@@ -19,8 +19,8 @@
 //     inside iff every λ_k ≥ −tolerance (§4.3); D⁻¹ is formed only for tets that get such a vertex.
 // The tet pass runs on OpenMP threads in equal contiguous ranges of tets; the paper keeps the hashing
 // serial, and here each thread hashes all vertices into its own copy of the table (O(vertices + n),
-// no shared writes, no barrier), the same table for any thread count. Each thread sorts its contacts, and the sorted lists are merged, so the contact
-// list is the brute-force one — ordered by vertex (object, index), then tet (object, index) — for any
+// no shared writes, no barrier), the same table for any thread count. Each thread sorts its
+// contacts, and the sorted lists are merged, so the contact list is the brute-force one — ordered by vertex (object, index), then tet (object, index) — for any
 // cell size, table size and thread count. A vertex is not tested against the tets of its own object
 // that use it (so a conforming mesh shows no contacts with itself).
 //
@@ -100,11 +100,12 @@ bool barycentric_coordinates(const Eigen::Vector3d& x0, const Eigen::Vector3d& x
                              Eigen::Vector4d* lambda);
 
 namespace detail {
-// A vertex as the tet pass's exact test reads it from the table: position and cell (indices modulo
-// 2²¹, packed). The filter before it reads the table's float and index columns instead.
+// A vertex as the tet pass's exact test reads it from the table: position, cell (indices modulo 2²¹,
+// packed) and global index (object offset + node). The filter before it reads float columns instead.
 struct HashedVertex {
   double x[3];
   std::uint64_t cell;
+  int vertex;
 };
 }  // namespace detail
 
@@ -135,15 +136,14 @@ class SpatialHash {
     long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
     // The thread's copy of the table. Per global vertex: bucket and packed cell. Per bucket b: its
     // vertices are [bucket_begin[b], bucket_begin[b + 1]) of the table's vertices, sorted by bucket,
-    // then global index: records for the exact test, float and index columns for the box filter
-    // (padded by 8 entries, so the filter's eight-wide read at a bucket's start stays inside).
+    // then global index: records for the exact test, float columns for the box filter (padded by
+    // 8 entries, so the filter's eight-wide read at a bucket's start stays inside).
     std::vector<std::uint32_t> vertex_bucket;
     std::vector<std::uint64_t> vertex_cell;
+    std::vector<int> vertex_slot;    // per global vertex: its place in the table
     std::vector<int> bucket_begin;
     std::vector<detail::HashedVertex> vertices;
     std::vector<float> vertex_x, vertex_y, vertex_z;
-    std::vector<int> vertex_index;   // global index (object offset + node)
-    std::vector<int> vertex_slot;    // per global vertex: its place in the table
     long error_tet = -1;             // first tet (global) this thread could not hash
     std::string error;
     double cpu_s[SpatialHashStats::kPhases] = {};
