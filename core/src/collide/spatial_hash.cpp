@@ -412,6 +412,21 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         const Eigen::Matrix3Xd& x = *positions_m[o];
         const int t = static_cast<int>(g - object_tet_offset_[o]);
         const int n0 = topo.tets(0, t), n1 = topo.tets(1, t), n2 = topo.tets(2, t), n3 = topo.tets(3, t);
+        // The tet's own nodes are hidden from the filter for the tet's duration: their float x in
+        // this thread's copy of the table is NaN, which fails every comparison. Four stores and four
+        // restores per tet, where comparing every lane's index with the four nodes cost 9 of the
+        // filter's 24 instructions per four vertices; issued before the box is computed, so that the
+        // filter's 16-byte loads of those entries do not wait on the 4-byte stores (5 % on the
+        // myoma scene).
+        const int vo = object_vertex_offset_[o];
+        const int own_slot[4] = {w.vertex_slot[vo + n0], w.vertex_slot[vo + n1], w.vertex_slot[vo + n2],
+                                 w.vertex_slot[vo + n3]};
+        float own_x[4];
+        for (int a = 0; a < 4; ++a)
+          own_x[a] = table_x[own_slot[a]], table_x[own_slot[a]] = std::numeric_limits<float>::quiet_NaN();
+        auto unhide = [&] {
+          for (int a = 0; a < 4; ++a) table_x[own_slot[a]] = own_x[a];
+        };
         const Eigen::Vector3d x0 = x.col(n0), x1 = x.col(n1), x2 = x.col(n2), x3 = x.col(n3);
         Eigen::Vector3d lo = x0.cwiseMin(x1).cwiseMin(x2.cwiseMin(x3)), hi = x0.cwiseMax(x1).cwiseMax(x2.cwiseMax(x3));
         // Inflate so every point the λ ≥ −tol test accepts is inside: such a point is within
@@ -422,6 +437,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         TetFrame frame;
         int frame_state = 0;   // 0: not formed yet, 1: valid, −1: degenerate
         if (std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()) * inv_l > kMaxCellIndex) {
+          unhide();
           if (!tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame)) continue;   // never holds a vertex
           w.error_tet = g;
           w.error = "tet lies too far from the origin for hash cell size " + std::to_string(cell_size_m_) + " m";
@@ -431,29 +447,20 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         const std::int64_t j0 = floor_to_int(lo.y() * inv_l), j1 = floor_to_int(hi.y() * inv_l);
         const std::int64_t k0 = floor_to_int(lo.z() * inv_l), k1 = floor_to_int(hi.z() * inv_l);
         if ((i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1) > kMaxCellsPerTet) {
+          unhide();
           if (!tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame)) continue;
           w.error_tet = g;
           w.error = "tet covers more than " + std::to_string(kMaxCellsPerTet) + " hash cells of " +
                     std::to_string(cell_size_m_) + " m";
           break;
         }
-        // A tet's own nodes (global indices) are never tested; with self-collision off, no vertex of its object.
-        const int vo = object_vertex_offset_[o];
+        // With self-collision off, no vertex of the tet's object is tested.
         const int other_begin = topo.self_collision ? 0 : vo, other_end = topo.self_collision ? 0 : object_vertex_offset_[o + 1];
         const double lo_x = lo.x(), lo_y = lo.y(), lo_z = lo.z(), hi_x = hi.x(), hi_y = hi.y(), hi_z = hi.z();
         // The filter's operands, broadcast to the four lanes: the float box.
         const __m128 flo_x = _mm_set1_ps(to_float(lo_x)), flo_y = _mm_set1_ps(to_float(lo_y)),
                      flo_z = _mm_set1_ps(to_float(lo_z)), fhi_x = _mm_set1_ps(to_float(hi_x)),
                      fhi_y = _mm_set1_ps(to_float(hi_y)), fhi_z = _mm_set1_ps(to_float(hi_z));
-        // The tet's own nodes are hidden from the filter for the tet's duration: their float x in
-        // this thread's copy of the table is NaN, which fails every comparison (four stores and four
-        // restores per tet, where comparing every lane's index with the four nodes cost 9 of the
-        // filter's 24 instructions per four vertices).
-        const int own_slot[4] = {w.vertex_slot[vo + n0], w.vertex_slot[vo + n1], w.vertex_slot[vo + n2],
-                                 w.vertex_slot[vo + n3]};
-        float own_x[4];
-        for (int a = 0; a < 4; ++a)
-          own_x[a] = table_x[own_slot[a]], table_x[own_slot[a]] = std::numeric_limits<float>::quiet_NaN();
         // Bits 0–3: the table entries e .. e + 3 inside the float box (own nodes never are).
         auto filter4 = [&](int e) {
           const __m128 px = _mm_loadu_ps(table_x + e), py = _mm_loadu_ps(table_y + e), pz = _mm_loadu_ps(table_z + e);
@@ -512,7 +519,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
             }
           } while ((e += 8) < e_end && frame_state >= 0);
         }
-        for (int a = 0; a < 4; ++a) table_x[own_slot[a]] = own_x[a];
+        unhide();
       }
       w.tet_cells = tet_cells;
       w.bucket_vertices = bucket_vertices;
