@@ -59,10 +59,23 @@ TEST(TissueHandOver, LockStepTissueThreadIsBitIdenticalToInline) {
   EXPECT_EQ(threaded.state_hash(), inline_sim.state_hash());
 }
 
+// The probe scene's text with its mesh path absolute and `replace` replaced by `with`, as a file.
+std::filesystem::path probe_scene_with(const std::string& name, const std::string& replace, const std::string& with) {
+  std::ifstream in(kProbeScene);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string scene = text.str();
+  scene.replace(scene.find(replace), replace.size(), with);
+  scene.replace(scene.find("../meshes/soft_block.msh"), 24, (std::filesystem::path(TESSERA_DATA_DIR) / "meshes/soft_block.msh").string());
+  return test::write_temp_file("tessera_world_tissue_test", name, scene);
+}
+
 // The state of step [0, 2 ms] becomes visible at the tick at 2 ms; the haptic tick at 1 ms (and the
-// one at 3 ms) re-evaluates the penalty against the last surface handed over at the tool's new pose.
+// one at 3 ms) re-evaluates the penalty against the last surface handed over at the tool's new pose
+// (without the contact's local model; haptic_local_model_test.cpp has it).
 TEST(TissueHandOver, HapticTicksBetweenTissueStepsUseTheLastSurface) {
-  Simulation sim(scene::load_scene_file(kProbeScene), builtin_registry());
+  Simulation sim(scene::load_scene_file(probe_scene_with("plain.yaml", "type: node_penalty", "type: node_penalty\n    local_model: false")),
+                 builtin_registry());
   const collide::PenaltyContactModel contact{500.0, 0.05};  // the scene's contact
   const sim::Rate haptic = sim.wrench_rate();
   double z = 0.0245;  // 0.5 mm into the block
@@ -124,13 +137,7 @@ TEST(TissueHandOver, RealTimeHapticLoopNeverWaitsForASlowTissue) {
     body = t.get();
     return t;
   });
-  std::ifstream in(kProbeScene);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string scene = text.str();
-  scene.replace(scene.find("type: corotational_fem"), 22, "type: gated_fem");
-  scene.replace(scene.find("../meshes/soft_block.msh"), 24, (std::filesystem::path(TESSERA_DATA_DIR) / "meshes/soft_block.msh").string());
-  Simulation sim(scene::load_scene_file(test::write_temp_file("tessera_world_tissue_test", "gated.yaml", scene)), registry);
+  Simulation sim(scene::load_scene_file(probe_scene_with("gated.yaml", "type: corotational_fem", "type: gated_fem")), registry);
   struct OpenAtExit {
     Gate& gate;
     ~OpenAtExit() { gate.set_open(); }  // the tissue thread must finish before sim is destroyed

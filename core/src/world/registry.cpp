@@ -118,6 +118,7 @@ class SurfacePenaltyContact final : public ContactModel {
   }
 
   const Eigen::VectorXd& friction_work_density_J_m2() const override { return no_friction_; }
+  std::optional<double> local_model_margin_m() const override { return std::nullopt; }  // none (yet) for triangles
 
  private:
   // The surface triangles over tissue node indices (the body's index surface_nodes()).
@@ -147,11 +148,15 @@ class SurfacePenaltyContact final : public ContactModel {
 // normal force N_i = the penalty force, lumped area A_i = ⅓ Σ of the rest surface triangles at i),
 // and the tunnelling and tool-inside checks (contact_checks.hpp). A sticking node's linearisation
 // gains the tangential stiffness k_T (I − n nᵀ), so a stiff stick stays stable in the implicit step.
+// With the local model (local_model, on by default without friction; penalty_contact.hpp (L1)–(L3))
+// the tool's force is the penalty against the surface the state's response predicts. It is refused
+// with friction, whose stick-slip state follows the normal loads of the penalty against the state:
+// the tool would read a normal force other than the one its friction comes from.
 class NodePenaltyContact final : public ContactModel {
  public:
   NodePenaltyContact(collide::PenaltyContactModel model, std::optional<collide::CoulombFrictionModel> friction,
-                     const tissue::DeformableBody& body)
-      : model_(model), friction_(friction) {
+                     std::optional<double> local_model_margin_m, const tissue::DeformableBody& body)
+      : model_(model), friction_(friction), local_model_margin_m_(local_model_margin_m) {
     const int n = static_cast<int>(body.positions_m().cols());
     area_m2_.setZero(n);
     const auto& nodes = body.surface_nodes();
@@ -170,6 +175,8 @@ class NodePenaltyContact final : public ContactModel {
     const tissue::DeformableBody& body = tissue.body;
     const Eigen::Matrix3Xd& x = tissue.state.positions_m;
     collide::compute_penalty_contact(model_, tool, state, x, tissue.state.velocities_m_s, body.surface_nodes(), out);
+    if (local_model_margin_m_)
+      collide::predict_tool_wrench(model_, tool, state, x, tissue.state.velocities_m_s, tissue.state.contact_response, out);
     if (friction_) apply_friction(state, x, dt_s, out);
     positions_previous_m_ = x;
     run_contact_checks(tool, has_previous_ ? &T_world_tool_previous_ : nullptr, state, tissue, out);
@@ -193,6 +200,7 @@ class NodePenaltyContact final : public ContactModel {
   }
 
   const Eigen::VectorXd& friction_work_density_J_m2() const override { return friction_state_.work_density_J_m2; }
+  std::optional<double> local_model_margin_m() const override { return local_model_margin_m_; }
 
  private:
   void apply_friction(const collide::ToolState& state, const Eigen::Matrix3Xd& x, double dt_s, collide::ContactResult* out) {
@@ -223,6 +231,7 @@ class NodePenaltyContact final : public ContactModel {
 
   collide::PenaltyContactModel model_;
   std::optional<collide::CoulombFrictionModel> friction_;
+  std::optional<double> local_model_margin_m_;
   Eigen::VectorXd area_m2_;  // lumped rest surface area per node (zero off the surface)
   collide::FrictionState friction_state_;
   bool has_previous_ = false;
@@ -255,7 +264,14 @@ Registry builtin_registry() {
     const double mu = p.number("friction_coefficient", 0.0, scene::Range::non_negative());
     const double k_t = p.number("tangential_stiffness_N_m", m.stiffness_N_m, scene::Range::positive());
     if (mu > 0.0) friction = collide::CoulombFrictionModel{mu, k_t};
-    return std::make_unique<NodePenaltyContact>(m, friction, *c.tissue);
+    // The local model between tissue updates: on by default without friction (both shipped scenes
+    // step the tissue 2 to 10 haptic ticks apart, and it also tracks a 1 kHz-tissue reference better
+    // at 500 Hz; test/world/haptic_local_model_test.cpp).
+    const bool local_model = p.boolean("local_model", !friction);
+    if (local_model && friction) p.fail("local_model", "the local model is not available with friction_coefficient > 0");
+    const double margin = p.number("local_model_margin_m", 0.003, scene::Range::positive());
+    return std::make_unique<NodePenaltyContact>(m, friction, local_model ? std::optional<double>(margin) : std::nullopt,
+                                                *c.tissue);
   });
   r.add<ContactModel>("contact", "surface_penalty", [](const scene::Params& p, const BuildContext& c) {
     if (!c.tissue || !c.tool) p.fail("type", "surface_penalty contact needs both a tissue and a tool component");

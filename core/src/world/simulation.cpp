@@ -93,7 +93,7 @@ void Simulation::reset() {
     wait_tissue();
     tissue_pending_.reset();
     tissue_->reset();
-    tissue_visible_ = TissueState{0.0, tissue_->positions_m(), tissue_->velocities_m_s()};
+    tissue_visible_ = TissueState{0.0, tissue_->positions_m(), tissue_->velocities_m_s(), {}};
     tissue_posted_until_s_ = 0.0;
     tissue_stats_ = HandOverStats{};
   }
@@ -264,6 +264,10 @@ void Simulation::post_tissue(sim::TimeNs t_ns, double dt_s) {
   in.contact_nodes = contact_result_.contact_nodes;
   in.stiffness_N_m = contact_result_.node_stiffness_N_m;
   in.damping_N_s_m = contact_result_.node_damping_N_s_m;
+  if (const std::optional<double> margin = contact_ ? contact_->local_model_margin_m() : std::nullopt) {
+    in.T_world_tool = tool_state_.T_world_tool;
+    in.local_model_margin_m = *margin;
+  }
   ++tissue_stats_.steps_posted;
   if (tissue_thread_)
     tissue_thread_->post(std::move(in));
@@ -271,12 +275,55 @@ void Simulation::post_tissue(sim::TimeNs t_ns, double dt_s) {
     tissue_pending_ = step_tissue(in);
 }
 
-// One tissue step on its inputs; touches only the body (it runs on the tissue thread when threaded).
+// One tissue step on its inputs, and the contact's local response after it; touches only the body
+// (it runs on the tissue thread when threaded).
 TissueState Simulation::step_tissue(const TissueInputs& in) {
+  Eigen::Matrix3Xd start_m;  // the contact nodes at the start of the step
+  if (in.T_world_tool) start_m = tissue_->positions_m()(Eigen::all, in.contact_nodes);
   tissue_->set_external_forces(in.force_N);
   tissue_->set_external_stiffness(in.contact_nodes, in.stiffness_N_m, in.damping_N_s_m);
   tissue_->step(in.dt_s);
-  return TissueState{in.end_time_s, tissue_->positions_m(), tissue_->velocities_m_s()};
+  TissueState out{in.end_time_s, tissue_->positions_m(), tissue_->velocities_m_s(), {}};
+  if (in.T_world_tool) out.contact_response = local_contact_response(in, start_m);
+  return out;
+}
+
+// penalty_contact.hpp (L1) after a step: the (at most kMaxResponseNodes nearest) surface nodes within
+// the margin of the tool's pose the contact was computed at, their normals there, G from the static
+// compliance, and λ⁰ from the step's start positions at the nodes it loaded.
+collide::LocalContactResponse Simulation::local_contact_response(const TissueInputs& in, const Eigen::Matrix3Xd& start_m) {
+  const Eigen::Matrix3Xd& x = tissue_->positions_m();
+  std::vector<std::pair<double, int>> near;  // (signed distance, surface node)
+  for (const int i : tissue_->surface_nodes()) {
+    const double d = collide::signed_distance(tool_->model, *in.T_world_tool, x.col(i), nullptr);
+    if (d < in.local_model_margin_m) near.emplace_back(d, i);
+  }
+  if (static_cast<int>(near.size()) > collide::kMaxResponseNodes) {
+    std::nth_element(near.begin(), near.begin() + collide::kMaxResponseNodes, near.end());
+    near.resize(collide::kMaxResponseNodes);
+    std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  }
+  collide::LocalContactResponse r;
+  const int m = static_cast<int>(near.size());
+  if (m == 0) return r;
+  for (const auto& [d, i] : near) r.nodes.push_back(i);
+  const Eigen::MatrixXd C = tissue_->static_compliance_m_N(r.nodes);
+  r.normals.resize(3, m);
+  r.force_N.setZero(m);
+  for (int a = 0; a < m; ++a) {
+    const int i = r.nodes[a];
+    Eigen::Vector3d n;
+    collide::signed_distance(tool_->model, *in.T_world_tool, x.col(i), &n);
+    r.normals.col(a) = n;
+    const auto q = std::find(in.contact_nodes.begin(), in.contact_nodes.end(), i) - in.contact_nodes.begin();
+    if (q == static_cast<long>(in.contact_nodes.size())) continue;
+    const double p_start = -collide::signed_distance(tool_->model, *in.T_world_tool, start_m.col(q), nullptr);
+    r.force_N(a) = n.dot(in.stiffness_N_m[q] * n) * (p_start - n.dot(x.col(i) - start_m.col(q)));
+  }
+  r.compliance_m_N.resize(m, m);
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b) r.compliance_m_N(a, b) = r.normals.col(a).dot(C.block<3, 3>(3 * a, 3 * b) * r.normals.col(b));
+  return r;
 }
 
 // Fluid tick k: hand over the outputs of step k − 1, then post step k with the inputs as they are

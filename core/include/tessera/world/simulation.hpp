@@ -28,7 +28,10 @@
 // contact forces and their linearisation k n nᵀ, c n nᵀ of this tick (and the fluid's wall load). At
 // the haptic ticks between two tissue ticks the contact is re-evaluated at the tool's new pose against
 // that last surface (the penalty against the last surface; the implicit step then takes the
-// linearised response). Threading picks where step k runs: inline, or on the tissue's own thread
+// linearised response). With the contact's local model (ContactModel::local_model_margin_m) the state
+// also carries the response of the surface nodes near the tool, computed on the tissue thread after
+// the step (collide::LocalContactResponse, penalty_contact.hpp (L1)), and the tool's wrench at every
+// haptic tick is the penalty against the surface that response predicts (L3). Threading picks where step k runs: inline, or on the tissue's own thread
 // (lock-step: bit-identical to inline; real time: a tissue step that is not done never delays a
 // haptic tick, the hand-over is skipped and the next posted step covers the skipped time).
 #pragma once
@@ -53,10 +56,12 @@
 
 namespace tessera::world {
 
-// The tissue as the haptic loop sees it: the state last handed over (tissue time, nodes).
+// The tissue as the haptic loop sees it: the state last handed over (tissue time, nodes) and, with the
+// contact's local model, the response of the surface nodes near the tool.
 struct TissueState {
   double time_s = 0.0;
   Eigen::Matrix3Xd positions_m, velocities_m_s;
+  collide::LocalContactResponse contact_response;  // empty without a local model
 };
 
 // What a contact update reads of the tissue: its topology (surface nodes and triangles, rest mesh,
@@ -79,6 +84,9 @@ class ContactModel {
   virtual void hash(sim::StateHasher& h) const = 0;
   // Ω_f = ∫ τ_f · v dt per tissue node [J/m²] (zero off the surface, and everywhere without friction).
   virtual const Eigen::VectorXd& friction_work_density_J_m2() const = 0;
+  // With a local model between tissue updates (penalty_contact.hpp (L1)–(L3)): the distance [m] from
+  // the tool within which surface nodes get a response at each tissue step; nullopt without one.
+  virtual std::optional<double> local_model_margin_m() const = 0;
 };
 
 // A tool component: its shape and where it starts.
@@ -114,6 +122,9 @@ struct TissueInputs {
   Eigen::Matrix3Xd force_N;                              // contact + fluid wall, per node
   std::vector<int> contact_nodes;                        // the contact's linearisation
   std::vector<Eigen::Matrix3d> stiffness_N_m, damping_N_s_m;
+  // With the contact's local model: the tool pose the contact was computed at, and the margin.
+  std::optional<Eigen::Isometry3d> T_world_tool;
+  double local_model_margin_m = 0.0;
 };
 
 // What the main loop hands the fluid engine at a fluid tick.
@@ -156,7 +167,7 @@ class Simulation {
   void advance_to_ns(sim::TimeNs t_ns);
   // The rate at which the tool wrench is recomputed: the contact's rate group (the main rate without
   // a contact). Between two tissue steps the contact is re-evaluated against the tissue of the last
-  // step and the tool's new pose: the local linearised contact model k n nᵀ per node.
+  // step and the tool's new pose, with the contact's local model if it has one (see the header).
   sim::Rate wrench_rate() const;
   sim::TimeNs now_ns() const;
   double main_dt_s() const;
@@ -226,6 +237,7 @@ class Simulation {
   void hand_over_tissue();
   void post_tissue(sim::TimeNs t_ns, double dt_s);
   TissueState step_tissue(const TissueInputs& in);
+  collide::LocalContactResponse local_contact_response(const TissueInputs& in, const Eigen::Matrix3Xd& start_m);
   void update_view();
 
   scene::SceneFile scene_;
