@@ -483,11 +483,11 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
           const int e_end = begin_of[b + 1];
           bucket_vertices += e_end - begin_of[b];
           // The filter, eight of the bucket's vertices at a time (two 4-float vectors): a lane survives
-          // if it is one of the bucket's, inside the float box and not a node of the tet. Almost every
-          // bucket has at most eight vertices, so this is one pass with no data-dependent branch
-          // (an empty bucket too: its lanes are all masked); the survivors, a few per hundred vertices,
-          // go to the exact tests. Per-vertex and per-4 loops spent most of their time in mispredicted
-          // exits (trip counts vary from bucket to bucket).
+          // if it is one of the bucket's, inside the float box and not a node of the tet. Most buckets
+          // have at most eight vertices (3.6 on average on the bench's scenes), so this is mostly one
+          // pass with no data-dependent branch (an empty bucket too: its lanes are all masked); the
+          // survivors, 2 per hundred vertices, go to the exact tests. The scalar per-vertex loop took
+          // twice as long; four at a time 4 % and sixteen 11 % longer than eight (myoma scene).
           int e = begin_of[b];
           do {
             const int left = e_end - e;
