@@ -243,6 +243,42 @@ TEST(SpatialHash, EqualsBruteForceOnTenThousandRandomScenes) {
   EXPECT_GT(degenerate_skipped, 1500);
 }
 
+// Far from the origin (3·10⁴ m, where a float's spacing is 2 mm against a 1e-6 m box margin) the
+// float copies the filter compares round onto the tets' box bounds: a vertex planted exactly on
+// another object's corner or face is still found, and the list still equals brute force.
+TEST(SpatialHash, FloatFilterStaysConservativeFarFromTheOrigin) {
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Eigen::Vector3d far(3.1e4, -2.7e4, 2.9e4);
+  long contacts = 0;
+  for (int scene = 0; scene < 300; ++scene) {
+    mesh::TetMesh a = mesh::make_box({0, 0, 0}, {1, 1, 1}, 2, 2, 1);
+    mesh::TetMesh b = mesh::make_box({0, 0, 0}, {1, 1, 1}, 1, 1, 1);
+    for (int i = 0; i < a.num_nodes(); ++i) a.positions_m.col(i) += far + 0.1 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+    for (int i = 0; i < b.num_nodes(); ++i) b.positions_m.col(i) += far + Eigen::Vector3d(0.7 * u(rng), 0.7 * u(rng), 0.7 * u(rng));
+    const int tet = scene % a.num_tets();
+    const Eigen::Vector3d x1 = a.positions_m.col(a.tets(1, tet)), x2 = a.positions_m.col(a.tets(2, tet)),
+                          x3 = a.positions_m.col(a.tets(3, tet));
+    b.positions_m.col(0) = x2;                      // on a corner: on the tet's box bounds
+    b.positions_m.col(1) = (x1 + x2 + x3) / 3.0;    // on a face
+    const CollisionTopology ta = make_collision_topology(a.tets, a.num_nodes());
+    const CollisionTopology tb = make_collision_topology(b.tets, b.num_nodes());
+    SpatialHashModel model;
+    model.cell_size_m = 0.3 + 0.2 * (scene % 5);
+    SpatialHash hash(model);
+    std::vector<VertexTetContact> hashed, brute;
+    hash.detect({&ta, &tb}, {&a.positions_m, &b.positions_m}, &hashed);
+    SpatialHash::detect_brute_force(model, {&ta, &tb}, {&a.positions_m, &b.positions_m}, &brute);
+    expect_same_contacts(hashed, brute, "scene " + std::to_string(scene));
+    bool corner_found = false;
+    for (const VertexTetContact& c : hashed)
+      corner_found |= c.vertex_object == 1 && c.vertex == 0 && c.tet_object == 0 && c.tet == tet;
+    ASSERT_TRUE(corner_found) << "scene " << scene;
+    contacts += hashed.size();
+  }
+  EXPECT_GT(contacts, 600);
+}
+
 // The uterine wall with a polyp whose base sits in it: no self contacts in the conforming wall, the
 // polyp's rim nodes inside the wall, and the same list for any table size and thread count.
 TEST(SpatialHash, UterusAndPolypInvariantToTableSizeAndThreads) {
