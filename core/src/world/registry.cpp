@@ -269,7 +269,7 @@ Registry builtin_registry() {
     // at 500 Hz; test/world/haptic_local_model_test.cpp).
     const bool local_model = p.boolean("local_model", !friction);
     if (local_model && friction) p.fail("local_model", "the local model is not available with friction_coefficient > 0");
-    const double margin = p.number("local_model_margin_m", 0.003, scene::Range::positive());
+    const double margin = p.number("local_model_margin_m", 0.001, scene::Range::positive());
     return std::make_unique<NodePenaltyContact>(m, friction, local_model ? std::optional<double>(margin) : std::nullopt,
                                                 *c.tissue);
   });
