@@ -40,8 +40,8 @@
 // against x⁰ would push with k times its depth. The damping part is left out: a transient (a tool
 // jump) would otherwise read as a held load that the quasi-static (L1) springs back from. Only the
 // tool's wrench uses the prediction: the node forces and linearisation handed to the tissue stay the
-// penalty against x⁰, which the implicit step resolves itself. Hand-written because it is a few lines of dense algebra on ≤ tens of nodes
-// (Eigen does the LU); no library offers the model.
+// penalty against x⁰, which the implicit step resolves itself. Hand-written because it is a few lines
+// of dense algebra on ≤ tens of nodes (Eigen does the LU); no library offers the model.
 #pragma once
 
 #include <Eigen/Core>

@@ -31,7 +31,8 @@
 // linearised response). With the contact's local model (ContactModel::local_model_margin_m) the state
 // also carries the response of the surface nodes near the tool, computed on the tissue thread after
 // the step (collide::LocalContactResponse, penalty_contact.hpp (L1)), and the tool's wrench at every
-// haptic tick is the penalty against the surface that response predicts (L3). Threading picks where step k runs: inline, or on the tissue's own thread
+// haptic tick is the penalty against the surface that response predicts (L3). Threading picks where
+// step k runs: inline, or on the tissue's own thread
 // (lock-step: bit-identical to inline; real time: a tissue step that is not done never delays a
 // haptic tick, the hand-over is skipped and the next posted step covers the skipped time).
 #pragma once
