@@ -6,6 +6,7 @@
 
 #include "fixtures.hpp"
 #include "tessera/common/error.hpp"
+#include "tessera/tissue/tongue.hpp"
 
 namespace tessera::tissue {
 namespace {
@@ -129,6 +130,31 @@ TEST(FemRigidMotion, WarpedLawHasNoForceUnderRotationLinearLawDoes) {
   // Typical nodal force scale: E · h² = 5e3 · 1e-4 = 0.5 N.
   EXPECT_LT(f_wrp, 1e-12);
   EXPECT_GT(f_lsd, 1e-2);
+}
+
+// Why WRP is softer than the Yeoh reference at the tongue's fibre insertions (README, Table 1): the
+// corotational volume term λ/2 tr²(S − I) is blind to second-order volume loss. The stretch
+// S = diag(1 + c/2, 1 + c/2, 1 − c), c = 0.3, has tr(S − I) = 0 but J = (1 + c/2)²(1 − c) = 0.926: the
+// warped law prices it at its deviatoric energy μ‖S − I‖² = 1.5 μ c² alone and feels no pressure,
+// while Yeoh (tongue paper constants) adds κ/2 (J − 1)², κ/μ ≈ 49, and prices it 2.3× higher.
+TEST(FemMaterial, CorotationalVolumeTermMissesSecondOrderVolumeLoss) {
+  const double c = 0.3;
+  const Eigen::Matrix3d F = Eigen::Vector3d(1 + c / 2, 1 + c / 2, 1 - c).asDiagonal();
+  const double J = F.determinant();
+  ASSERT_NEAR(J, 1 - 0.75 * c * c - 0.25 * c * c * c, 1e-15);
+  const Material wrp = tongue_material(MaterialLaw::kCorotational), yeoh = tongue_material(MaterialLaw::kYeoh);
+  const StressResult w = stress(wrp, F), y = stress(yeoh, F);
+  const double mu = wrp.mu_Pa();
+  EXPECT_NEAR(w.energy_density, 1.5 * mu * c * c, 1e-12 * mu);
+  EXPECT_NEAR(w.P.trace(), 0.0, 1e-12 * mu);  // no pressure at 7.4 % volume loss
+  // Yeoh's energy, analytic: C₁(Ī₁ − 3) + C₂(Ī₁ − 3)² + κ/2 (J − 1)², Ī₁ = J^(−2/3) tr(FᵀF).
+  const double i1_bar = std::pow(J, -2.0 / 3.0) * (F.transpose() * F).trace();
+  const double kappa = yeoh.lambda_Pa() + 2.0 * yeoh.mu_Pa() / 3.0;
+  const double volumetric = 0.5 * kappa * (J - 1) * (J - 1);
+  EXPECT_NEAR(y.energy_density, 1152 * (i1_bar - 3) + 540 * (i1_bar - 3) * (i1_bar - 3) + volumetric, 1e-9 * mu);
+  EXPECT_GT(volumetric, 0.95 * w.energy_density);  // the volume term alone matches WRP's whole energy
+  EXPECT_GT(y.energy_density, 2.2 * w.energy_density);
+  EXPECT_LT(y.P.trace(), -0.05 * kappa * (1 - J));  // compressive: it pushes the element back towards J = 1
 }
 
 TEST(FemModel, LumpedMassSumsToDensityTimesVolumeForBothOrders) {
