@@ -6,10 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
-#include "../support/temp_file.hpp"
+#include "../support/probe_scene.hpp"
 #include "tessera/common/error.hpp"
 #include "tessera/tissue/fem_body.hpp"
 #include "tessera/world/simulation.hpp"
@@ -65,14 +63,9 @@ TEST(TissueStaticCompliance, EqualsTheStaticResponseToASmallForce) {
 // The probe scene with the tissue stepped at tissue_Hz (the haptic group first at shared ticks, so
 // each step takes the contact of its own tick) and the contact's local model on or off.
 scene::SceneFile probe_scene(double tissue_Hz, bool local_model) {
-  std::ifstream in(kProbeScene);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string s = text.str();
-  s.replace(s.find("../meshes/soft_block.msh"), 24, (std::filesystem::path(TESSERA_DATA_DIR) / "meshes/soft_block.msh").string());
-  s.replace(s.find("type: node_penalty"), 18, std::string("type: node_penalty\n    local_model: ") + (local_model ? "true" : "false"));
-  scene::SceneFile f = scene::load_scene_file(
-      test::write_temp_file("tessera_haptic_local_model_test", local_model ? "with.yaml" : "without.yaml", s));
+  scene::SceneFile f = scene::load_scene_file(test::probe_scene_with(
+      "tessera_haptic_local_model_test", local_model ? "with.yaml" : "without.yaml", "type: node_penalty",
+      std::string("type: node_penalty\n    local_model: ") + (local_model ? "true" : "false")));
   for (auto& g : f.rates)
     if (g.name == "main") g.rate_Hz = tissue_Hz;
   std::stable_partition(f.rates.begin(), f.rates.end(), [](const scene::RateGroupSpec& g) { return g.name == "haptic"; });
@@ -141,13 +134,8 @@ TEST(HapticLocalModel, TenTimesSlowerTissueFeelsTheFullRateForce) {
 // The friction's stick-slip state follows the normal loads of the penalty against the state, so a
 // local model (another normal force at the tool) is refused with friction, naming the key.
 TEST(HapticLocalModel, IsRefusedWithFriction) {
-  std::ifstream in(kProbeScene);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string s = text.str();
-  s.replace(s.find("../meshes/soft_block.msh"), 24, (std::filesystem::path(TESSERA_DATA_DIR) / "meshes/soft_block.msh").string());
-  s.replace(s.find("type: node_penalty"), 18, "type: node_penalty\n    friction_coefficient: 0.3\n    local_model: true");
-  const auto file = test::write_temp_file("tessera_haptic_local_model_test", "friction.yaml", s);
+  const auto file = test::probe_scene_with("tessera_haptic_local_model_test", "friction.yaml", "type: node_penalty",
+                                           "type: node_penalty\n    friction_coefficient: 0.3\n    local_model: true");
   try {
     Simulation sim(scene::load_scene_file(file), builtin_registry());
     FAIL() << "a local model with friction was accepted";

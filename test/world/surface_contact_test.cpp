@@ -7,10 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
-#include "../support/temp_file.hpp"
+#include "../support/probe_scene.hpp"
 #include "tessera/world/simulation.hpp"
 
 namespace tessera::world {
@@ -23,14 +21,8 @@ Eigen::Isometry3d at(double x, double y, double z) {
 }
 
 Simulation probe_scene(const std::string& contact_type) {
-  std::ifstream in(std::filesystem::path(TESSERA_DATA_DIR) / "scenes/tissue_probe.yaml");
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string scene = text.str();
-  const auto at_type = scene.find("type: ", scene.find("  contact:"));
-  scene.replace(at_type, scene.find('\n', at_type) - at_type, "type: " + contact_type);
-  scene.replace(scene.find("../meshes/soft_block.msh"), 24, (std::filesystem::path(TESSERA_DATA_DIR) / "meshes/soft_block.msh").string());
-  return Simulation(scene::load_scene_file(test::write_temp_file("tessera_surface_contact_test", contact_type + ".yaml", scene)),
+  return Simulation(scene::load_scene_file(test::probe_scene_with("tessera_surface_contact_test", contact_type + ".yaml",
+                                                                  "type: node_penalty", "type: " + contact_type)),
                     builtin_registry());
 }
 

@@ -5,11 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "../support/gate.hpp"
-#include "../support/temp_file.hpp"
+#include "../support/probe_scene.hpp"
 #include "tessera/collide/penalty_contact.hpp"
 #include "tessera/tissue/factory.hpp"
 #include "tessera/world/simulation.hpp"
@@ -59,22 +57,12 @@ TEST(TissueHandOver, LockStepTissueThreadIsBitIdenticalToInline) {
   EXPECT_EQ(threaded.state_hash(), inline_sim.state_hash());
 }
 
-// The probe scene's text with its mesh path absolute and `replace` replaced by `with`, as a file.
-std::filesystem::path probe_scene_with(const std::string& name, const std::string& replace, const std::string& with) {
-  std::ifstream in(kProbeScene);
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string scene = text.str();
-  scene.replace(scene.find(replace), replace.size(), with);
-  scene.replace(scene.find("../meshes/soft_block.msh"), 24, (std::filesystem::path(TESSERA_DATA_DIR) / "meshes/soft_block.msh").string());
-  return test::write_temp_file("tessera_world_tissue_test", name, scene);
-}
-
 // The state of step [0, 2 ms] becomes visible at the tick at 2 ms; the haptic tick at 1 ms (and the
 // one at 3 ms) re-evaluates the penalty against the last surface handed over at the tool's new pose
 // (without the contact's local model; haptic_local_model_test.cpp has it).
 TEST(TissueHandOver, HapticTicksBetweenTissueStepsUseTheLastSurface) {
-  Simulation sim(scene::load_scene_file(probe_scene_with("plain.yaml", "type: node_penalty", "type: node_penalty\n    local_model: false")),
+  Simulation sim(scene::load_scene_file(test::probe_scene_with("tessera_world_tissue_test", "plain.yaml", "type: node_penalty",
+                                                               "type: node_penalty\n    local_model: false")),
                  builtin_registry());
   const collide::PenaltyContactModel contact{500.0, 0.05};  // the scene's contact
   const sim::Rate haptic = sim.wrench_rate();
@@ -137,7 +125,9 @@ TEST(TissueHandOver, RealTimeHapticLoopNeverWaitsForASlowTissue) {
     body = t.get();
     return t;
   });
-  Simulation sim(scene::load_scene_file(probe_scene_with("gated.yaml", "type: corotational_fem", "type: gated_fem")), registry);
+  Simulation sim(scene::load_scene_file(test::probe_scene_with("tessera_world_tissue_test", "gated.yaml",
+                                                               "type: corotational_fem", "type: gated_fem")),
+                 registry);
   struct OpenAtExit {
     Gate& gate;
     ~OpenAtExit() { gate.set_open(); }  // the tissue thread must finish before sim is destroyed
