@@ -141,10 +141,25 @@ struct Renderer::Impl {
   std::vector<float> map_u, map_v;       // per output pixel: ideal canvas coordinates (distortion)
   std::vector<GpuMesh> meshes;
 
-  void make_current() {
-    if (!OSMesaMakeCurrent(context, dummy_buffer.data(), GL_UNSIGNED_BYTE, 4, 4))
-      fail("OSMesaMakeCurrent failed");
-  }
+  // An OSMesa context is current on one thread at a time, and a Renderer may be used from another
+  // thread than the one that built it (world::Simulation renders on its view thread). So each call
+  // that issues GL makes the context current on its own thread for its duration and releases it at
+  // the end (OSMesaMakeCurrent(NULL, NULL, ...) is OSMesa's release); a nested call finds it current.
+  class Current {
+   public:
+    explicit Current(Impl& s) : owner_(OSMesaGetCurrentContext() != s.context) {
+      if (owner_ && !OSMesaMakeCurrent(s.context, s.dummy_buffer.data(), GL_UNSIGNED_BYTE, 4, 4))
+        fail("OSMesaMakeCurrent failed");
+    }
+    ~Current() {
+      if (owner_) OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0);
+    }
+    Current(const Current&) = delete;
+    Current& operator=(const Current&) = delete;
+
+   private:
+    bool owner_;
+  };
 
   void setup_canvas() {
     camera.validate();
@@ -174,7 +189,7 @@ struct Renderer::Impl {
         fail("lens distortion needs a pinhole canvas over 4x the image size", "camera.distortion");
       for (std::size_t i = 0; i < map_u.size(); ++i) map_u[i] -= canvas_u0, map_v[i] -= canvas_v0;
     }
-    make_current();
+    const Current current(*this);
     if (fbo) {
       glDeleteFramebuffers(1, &fbo);
       GLuint rbs[] = {color_rb, depth_rb, zbuf_rb, id_rb};
@@ -224,7 +239,7 @@ struct Renderer::Impl {
       data[8 * i + 6] = m.uv.cols() ? static_cast<float>(m.uv(0, i)) : 0.f;
       data[8 * i + 7] = m.uv.cols() ? static_cast<float>(m.uv(1, i)) : 0.f;
     }
-    make_current();
+    const Current current(*this);
     glBindVertexArray(m.vao);
     glBindBuffer(GL_ARRAY_BUFFER, m.vbo);
     glBufferData(GL_ARRAY_BUFFER, data.size() * sizeof(float), data.data(), GL_DYNAMIC_DRAW);
@@ -237,7 +252,7 @@ Renderer::Renderer(const CameraModel& camera) : impl_(std::make_unique<Impl>()) 
                          OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
   impl_->context = OSMesaCreateContextAttribs(attribs, nullptr);
   if (!impl_->context) fail("OSMesa could not create an OpenGL 3.3 core context");
-  impl_->make_current();
+  const Impl::Current current(*impl_);
   const GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader);
   const GLuint fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
   impl_->program = glCreateProgram();
@@ -312,7 +327,7 @@ int Renderer::add_mesh(const mesh::TriMesh& mesh, const Material& material, cons
   m.mesh = mesh;
   m.uv = uv;
   m.material = material;
-  impl_->make_current();
+  const Impl::Current current(*impl_);
   glGenVertexArrays(1, &m.vao);
   glGenBuffers(1, &m.vbo);
   glGenBuffers(1, &m.ebo);
@@ -364,7 +379,7 @@ const CameraModel& Renderer::camera() const { return impl_->camera; }
 
 Frame Renderer::render() {
   Impl& s = *impl_;
-  s.make_current();
+  const Impl::Current current(s);
   glBindFramebuffer(GL_FRAMEBUFFER, s.fbo);
   glViewport(0, 0, s.canvas_w, s.canvas_h);
   glEnable(GL_DEPTH_TEST);

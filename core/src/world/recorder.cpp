@@ -110,6 +110,11 @@ void Recorder::write_summary(long commands_accepted, long commands_rejected) con
         << h.steps_taken << ", skipped_ticks: " << h.skipped_ticks << ", fluid_time_s: " << sim_.fluid_outputs().time_s
         << ", peak_cavity_pressure_Pa: " << peak_cavity_pressure_Pa_ << "}\n";
   }
+  if (sim_.view_camera()) {
+    const HandOverStats& h = sim_.view_hand_over();
+    out << "view: {threading: " << name(sim_.view_threading()) << ", steps_posted: " << h.steps_posted
+        << ", steps_handed_over: " << h.steps_taken << ", skipped_ticks: " << h.skipped_ticks << "}\n";
+  }
   out << "rate_groups:\n";
   const sim::Scheduler& scheduler = sim_.scheduler();
   for (int id = 0; id < scheduler.num_groups(); ++id) {

@@ -57,11 +57,12 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
     const int id = scheduler->add_group(
         g.name, g.rate_Hz,
         [this, steps_tissue, steps_tool, steps_contact, steps_fluid, steps_view](sim::TimeNs t_ns, double dt_s) {
+          if (view_) hand_over_view();
           if (steps_tool) update_tool(dt_s);
           if (steps_contact) update_contact(dt_s);
           if (steps_fluid) update_fluid(t_ns, dt_s);
           if (steps_tissue) post_tissue(t_ns, dt_s);
-          if (steps_view) update_view();  // what the scope sees at the end of this tick
+          if (steps_view) update_view(t_ns);  // what the scope sees at the end of this tick
         });
     if (g.name == "main") scheduler->set_main_group(id);
   }
@@ -72,6 +73,7 @@ std::unique_ptr<sim::Scheduler> Simulation::make_scheduler() {
 Simulation::~Simulation() {
   fluid_thread_.reset();
   tissue_thread_.reset();
+  view_thread_.reset();
 }
 
 void Simulation::step(int n_main_steps) { scheduler_->step(n_main_steps); }
@@ -121,13 +123,53 @@ void Simulation::reset() {
     fluid_outputs_.particle_blood.setZero(fluid_outputs_.particle_positions_m.cols());
   }
   if (tissue_) fluid_force_N_.setZero(3, tissue_->positions_m().cols());
-  view_frame_ = render::Frame{};
-  view_frames_ = 0;
+  if (view_) {
+    wait_view();  // a frame in flight is dropped: none of the state before reset() is shown after it
+    view_pending_.reset();
+    view_visible_ = ViewFrame{};
+    view_stats_ = HandOverStats{};
+  }
 }
 
-void Simulation::update_view() {
-  view_frame_ = view_->render(tissue_visible_.positions_m, tool_state_.T_world_tool);
-  ++view_frames_;
+// Every tick, first thing: a frame that is done becomes visible (real time: the first tick after it
+// is done; a frame in flight that is not done changes nothing).
+void Simulation::hand_over_view() {
+  if (view_thread_ && view_thread_->in_flight()) {
+    if (!view_thread_->ready()) return;
+    view_pending_ = view_thread_->take();
+  }
+  if (view_pending_) {
+    take_view_frame(std::move(*view_pending_));
+    view_pending_.reset();
+  }
+}
+
+// View tick: the frame of what the loop sees now, visible at the end of this tick inline and in
+// lock-step (the tick waits for the view thread); in real time it is posted, and a tick that finds
+// the last frame still in flight renders nothing.
+void Simulation::update_view(sim::TimeNs t_ns) {
+  if (view_thread_ && view_thread_->in_flight()) {
+    ++view_stats_.skipped_ticks;
+    return;
+  }
+  ViewInputs in{sim::ns_to_seconds(t_ns), tissue_visible_.positions_m, tool_state_.T_world_tool};
+  ++view_stats_.steps_posted;
+  if (!view_thread_) {
+    take_view_frame(render_view(in));
+    return;
+  }
+  view_thread_->post(std::move(in));
+  if (view_threading_ == Threading::kLockStep) take_view_frame(view_thread_->take());
+}
+
+// One frame; touches only the renderer (it runs on the view thread when threaded).
+ViewFrame Simulation::render_view(const ViewInputs& in) {
+  return ViewFrame{in.time_s, view_->render(in.tissue_positions_m, in.T_world_tool)};
+}
+
+void Simulation::take_view_frame(ViewFrame frame) {
+  view_visible_ = std::move(frame);
+  ++view_stats_.steps_taken;
 }
 
 void Simulation::command_valves(double inflow_open, double outflow_open) {
@@ -173,6 +215,25 @@ void Simulation::set_tissue_threading(Threading threading) {
     tissue_thread_ = std::make_unique<sim::AsyncStep<TissueInputs, TissueState>>(
         [this](const TissueInputs& in) { return step_tissue(in); });
   }
+}
+
+void Simulation::set_view_threading(Threading threading) {
+  if (!view_ || threading == view_threading_) {
+    view_threading_ = threading;
+    return;
+  }
+  wait_view();
+  view_threading_ = threading;
+  if (threading == Threading::kInline) {
+    view_thread_.reset();
+  } else if (!view_thread_) {
+    view_thread_ = std::make_unique<sim::AsyncStep<ViewInputs, ViewFrame>>(
+        [this](const ViewInputs& in) { return render_view(in); });
+  }
+}
+
+void Simulation::wait_view() {
+  if (view_thread_ && view_thread_->in_flight()) view_pending_ = view_thread_->take();
 }
 
 void Simulation::wait_tissue() {

@@ -93,6 +93,8 @@ struct Frame {
   std::size_t index(int u, int v) const { return static_cast<std::size_t>(v) * width_px + u; }
 };
 
+// Any one thread at a time may use a Renderer: each call makes its OSMesa context current on the
+// calling thread for the call's duration.
 class Renderer {
  public:
   // Creates the OSMesa context; Error if OSMesa cannot give a 3.3+ core context.

@@ -35,8 +35,10 @@ class ScopeView {
   // Error if a triangle indexes outside surface_nodes, a node outside positions, or a value is bad.
   ScopeView(const Eigen::Matrix3Xi& surface_triangles, const std::vector<int>& surface_nodes,
             const Eigen::Matrix3Xd& positions_m, const ScopeViewSpec& spec = {});
+  virtual ~ScopeView() = default;
   // The frame seen from T_world_tool with the tissue nodes at positions_m (same node count as built).
-  Frame render(const Eigen::Matrix3Xd& positions_m, const Eigen::Isometry3d& T_world_tool);
+  // Any one thread at a time may call it (Renderer). Virtual so that a test can stand a slow frame in.
+  virtual Frame render(const Eigen::Matrix3Xd& positions_m, const Eigen::Isometry3d& T_world_tool);
   const CameraModel& camera() const { return renderer_.camera(); }
   int frames_rendered() const { return frames_; }
 

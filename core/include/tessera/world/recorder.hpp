@@ -1,7 +1,7 @@
 // Writes a simulation's outputs to a folder: wrench.csv (one row per recorded step) and, at the
 // end, summary.yaml (scene, simulated and wall time, real-time factor, per-rate-group timing, the
-// wall-clock pace of the recorded steps, tool command counts, peak force, tissue and fluid
-// hand-overs). With a fluid: fluid.csv, one row per fluid hand-over.
+// wall-clock pace of the recorded steps, tool command counts, peak force, tissue, fluid
+// and view hand-overs). With a fluid: fluid.csv, one row per fluid hand-over.
 #pragma once
 
 #include <chrono>

@@ -35,6 +35,15 @@
 // step k runs: inline, or on the tissue's own thread
 // (lock-step: bit-identical to inline; real time: a tissue step that is not done never delays a
 // haptic tick, the hand-over is skipped and the next posted step covers the skipped time).
+//
+// The renderer component (spec §1, the Vision Engine: the lowest rate, clamped; §2.3, the Rendezvous
+// that hands it the surfaces only when it needs a new frame, so it never holds up the main loop)
+// renders at its ticks what the loop sees then: the tissue state handed over and the tool pose of the
+// tick; a frame carries the simulated time of that tick. Threading picks
+// where: inline (at the end of the tick, visible at once), lock-step (on the view's own thread while the
+// tick waits: the same frames at the same ticks as inline) or real time (posted at its tick, visible
+// from the first tick of any group after it is done; the loop never waits for a frame, and a view tick
+// that comes while a frame is in flight renders nothing and is counted as skipped).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -113,7 +122,8 @@ struct ToolWrench {
   bool tool_inside_tissue = false;  // the tool is inside the tissue and touches no surface node (a warning)
 };
 
-// Where an engine's steps run (the fluid's and the tissue's, each set on its own; see the header).
+// Where an engine's steps run (the fluid's, the tissue's and the renderer's, each set on its own; see
+// the header).
 enum class Threading { kInline, kLockStep, kRealTime };
 
 // What the main loop hands the tissue at a tissue tick: the external loads of this tick.
@@ -147,6 +157,19 @@ struct FluidOutputs {
   Eigen::VectorXd particle_blood;       // blood concentration at each particle
   fluid::SliceImage slice;              // speed [m/s] on the grid's mid-plane normal to y
   Eigen::Matrix3Xd wall_force_N;        // per cavity-wall node (cavity_wall: tissue only)
+};
+
+// What the main loop hands the renderer at a view tick: the state the frame shows.
+struct ViewInputs {
+  double time_s = 0.0;                  // the view tick's simulated time
+  Eigen::Matrix3Xd tissue_positions_m;  // the tissue state handed over by then
+  Eigen::Isometry3d T_world_tool = Eigen::Isometry3d::Identity();
+};
+
+// A scope frame and the simulated time of the state it shows (its view tick).
+struct ViewFrame {
+  double time_s = 0.0;
+  render::Frame frame;
 };
 
 // Hand-over counts of an engine on its own thread (tick counts, not timings).
@@ -203,11 +226,21 @@ class Simulation {
   void wait_fluid();
   const HandOverStats& fluid_hand_over() const { return fluid_stats_; }
 
-  // The renderer component (scene slot `renderer`): the scope-tip view of the tissue surface, rendered
-  // at the end of each tick of its rate group. nullptr without one, or before its first frame.
-  const render::Frame* view_frame() const { return view_ && view_frames_ > 0 ? &view_frame_ : nullptr; }
+  // The renderer component (scene slot `renderer`): the scope-tip view of the tissue surface at each
+  // tick of its rate group (see the header). view_frame() is the last frame that became visible
+  // (nullptr without a renderer, or before the first); view_frames() counts them since reset().
+  const ViewFrame* view_frame() const { return view_ && view_stats_.steps_taken > 0 ? &view_visible_ : nullptr; }
   const render::CameraModel* view_camera() const { return view_ ? &view_->camera() : nullptr; }
-  std::int64_t view_frames() const { return view_frames_; }  // frames rendered since reset()
+  std::int64_t view_frames() const { return view_stats_.steps_taken; }
+  // Switches where frames are rendered; a frame in flight is finished first and becomes visible at the
+  // next tick.
+  void set_view_threading(Threading threading);
+  Threading view_threading() const { return view_threading_; }
+  // Waits until no frame is in flight (it still becomes visible at the next tick).
+  void wait_view();
+  // steps_posted: frames rendered or in flight; steps_taken: frames made visible; skipped_ticks: view
+  // ticks that came while a real-time frame was in flight.
+  const HandOverStats& view_hand_over() const { return view_stats_; }
 
   // The tissue state the haptic loop sees: the state at the end of the last step handed over.
   const TissueState& tissue_state() const { return tissue_visible_; }
@@ -239,7 +272,10 @@ class Simulation {
   void post_tissue(sim::TimeNs t_ns, double dt_s);
   TissueState step_tissue(const TissueInputs& in);
   collide::LocalContactResponse local_contact_response(const TissueInputs& in, const Eigen::Matrix3Xd& start_m);
-  void update_view();
+  void hand_over_view();
+  void update_view(sim::TimeNs t_ns);
+  ViewFrame render_view(const ViewInputs& in);
+  void take_view_frame(ViewFrame frame);
 
   scene::SceneFile scene_;
   std::unique_ptr<sim::Scheduler> scheduler_;
@@ -264,8 +300,11 @@ class Simulation {
   TissueState tissue_visible_;
   HandOverStats tissue_stats_;
   std::unique_ptr<render::ScopeView> view_;
-  render::Frame view_frame_;
-  std::int64_t view_frames_ = 0;
+  Threading view_threading_ = Threading::kInline;
+  std::optional<ViewFrame> view_pending_;  // done, visible at the next tick
+  std::unique_ptr<sim::AsyncStep<ViewInputs, ViewFrame>> view_thread_;
+  ViewFrame view_visible_;
+  HandOverStats view_stats_;
 
   Eigen::Isometry3d T_world_tool_command_ = Eigen::Isometry3d::Identity();
   collide::ToolState tool_state_;
