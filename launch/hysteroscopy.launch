@@ -9,8 +9,10 @@
      which at speed 0.1 keeps every wrench tick on time and the run reproducible; at speed 1 use
      tissue_threading:=real_time (the tissue on its own thread, handing over at the steps it finishes)
      and haptic_priority:=80 (SCHED_FIFO wrench ticks; 0 = time-shared): the wrench ticks then keep
-     1 kHz of wall clock on average, but each scope frame, rendered on the same thread (13 ms every
-     200 ms), delays the ticks behind it, which catch up after. -->
+     1 kHz of wall clock on average. The scope frames are rendered inline by default (13 ms every
+     200 ms on the wrench ticks' thread, delaying the ticks behind it, which catch up after; the same
+     frames at the same ticks in every run); view_threading:=real_time renders them on their own thread,
+     shown at the first tick after each is done, so the wrench ticks never wait for a frame. -->
 <launch>
   <arg name="scene" default="$(find tessera)/data/scenes/hysteroscopy.yaml"/>
   <arg name="bag" default="$(find tessera)/data/bags/hysteroscope_survey.bag"/>
@@ -19,6 +21,7 @@
   <arg name="bag_delay_s" default="1.0"/>
   <arg name="fluid_threading" default="real_time"/>
   <arg name="tissue_threading" default="inline"/>
+  <arg name="view_threading" default="inline"/>
   <arg name="haptic_priority" default="0"/>
 
   <node pkg="tessera" type="tessera_sim" name="tessera_sim" output="screen" required="true">
@@ -27,6 +30,7 @@
     <param name="realtime_factor" value="$(arg speed)"/>
     <param name="fluid_threading" value="$(arg fluid_threading)"/>
     <param name="tissue_threading" value="$(arg tissue_threading)"/>
+    <param name="view_threading" value="$(arg view_threading)"/>
     <param name="haptic_priority" value="$(arg haptic_priority)"/>
   </node>
 

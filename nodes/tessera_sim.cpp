@@ -13,6 +13,11 @@
 //                   the wrench ticks never wait for a tissue step, so they keep the wall-clock pace
 //                   (1 kHz at ~realtime_factor 1) while the tissue hands over at the ticks it has
 //                   finished (see simulation.hpp); meant for ~realtime_factor > 0
+//   ~view_threading  where scope frames are rendered, the same three choices (default inline): with
+//                   real_time the wrench ticks never wait for a frame; a frame is published at the
+//                   first tick after it is done, and a frame tick that comes while one is in flight is
+//                   skipped (counted in summary.yaml); see simulation.hpp
+//                   A threading value other than these three is an error naming the parameter.
 //   ~haptic_priority SCHED_FIFO priority (1-99) of the thread that runs the wrench ticks, 0 = time-shared
 //                   (default); applied only with ~realtime_factor > 0, refused without CAP_SYS_NICE (logged)
 // Topics: subscribes  tessera/<tool>/pose_cmd  (geometry_msgs/PoseStamped, frame = the scene's world frame)
@@ -41,11 +46,14 @@
 //                                              mid-plane normal to y; column = +x, row = +z, one cell a pixel)
 //   subscribes  tessera/fluid/valve_cmd       (std_msgs/Float64MultiArray [inflow_open, outflow_open], each in [0, 1])
 //               tessera/fluid/pump_cmd        (std_msgs/Float64, pump pressure in Pa, >= 0)
-// With a renderer component (the scope's view of the tissue), at each new frame, stamped with its time:
+// With a renderer component (the scope's view of the tissue), at each new frame, stamped with the simulated
+// time of the state it shows (its frame tick):
 //   publishes   tessera/<tool>/image_raw     (sensor_msgs/Image rgb8)
 //               tessera/<tool>/camera_info   (sensor_msgs/CameraInfo: K, plumb_bob D, R = I, P = [K | 0]),
 //                                            frame = the tool frame (+z the optical axis, +x image right);
-//               with ~output_dir, each frame is also written there as scope_NNNNN.png.
+//               with ~output_dir, each frame is also written there as scope_NNNNN.png (on a writer
+//               thread: compressing one takes 3-17 ms, which would delay the wrench ticks; a frame
+//               waits only for the previous frame's file).
 // Services: ~pause, ~unpause, ~reset (std_srvs/Empty), ~step (tessera/Step: N main steps, then paused)
 // Bad pose messages (NaN, non-unit quaternion, unknown frame) are rejected with a warning (throttled per field);
 // the last good command is kept.
@@ -71,14 +79,17 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "tessera/common/error.hpp"
 #include "tessera/render/renderer.hpp"
+#include "tessera/sim/async_step.hpp"
 #include "tessera/sim/thread_priority.hpp"
 #include "tessera/world/command_watchdog.hpp"
 #include "tessera/world/recorder.hpp"
@@ -89,15 +100,21 @@ namespace {
 
 using tessera::world::Simulation;
 
-// ~<name>: inline, lock_step or real_time (anything else is logged and taken as inline).
+// ~<name>: inline (default), lock_step or real_time; anything else is an Error naming the parameter.
 tessera::world::Threading threading_param(ros::NodeHandle& pnh, const std::string& name) {
   const std::string value = pnh.param(name, std::string("inline"));
+  if (value == "inline") return tessera::world::Threading::kInline;
   if (value == "lock_step") return tessera::world::Threading::kLockStep;
   if (value == "real_time") return tessera::world::Threading::kRealTime;
-  if (value != "inline")
-    ROS_WARN("tessera_sim: ~%s '%s' is not inline, lock_step or real_time; using inline", name.c_str(), value.c_str());
-  return tessera::world::Threading::kInline;
+  throw tessera::Error("'" + value + "' is not inline, lock_step or real_time", {"", 0, "~" + name, -1});
 }
+
+// A scope frame to write as a PNG file.
+struct PngFile {
+  std::filesystem::path file;
+  int width_px = 0, height_px = 0;
+  std::vector<std::uint8_t> rgb;
+};
 
 ros::Time to_ros(tessera::sim::TimeNs t_ns) {
   ros::Time t;
@@ -135,9 +152,15 @@ class SimNode {
       pump_sub_ = nh.subscribe("tessera/fluid/pump_cmd", 10, &SimNode::on_pump, this);
     }
     if (sim_->view_camera()) {
+      sim_->set_view_threading(threading_param(pnh, "view_threading"));
       image_pub_ = nh.advertise<sensor_msgs::Image>("tessera/" + sim_->tool().name + "/image_raw", 2);
       info_pub_ = nh.advertise<sensor_msgs::CameraInfo>("tessera/" + sim_->tool().name + "/camera_info", 2);
       png_dir_ = output_dir;
+      if (!png_dir_.empty())
+        png_writer_ = std::make_unique<tessera::sim::AsyncStep<PngFile, std::filesystem::path>>([](const PngFile& png) {
+          tessera::render::write_png(png.file, png.width_px, png.height_px, png.rgb);
+          return png.file;
+        });
     }
     services_.push_back(pnh.advertiseService("pause", &SimNode::on_pause, this));
     services_.push_back(pnh.advertiseService("unpause", &SimNode::on_unpause, this));
@@ -179,6 +202,7 @@ class SimNode {
         std::this_thread::sleep_until(next);
       }
     }
+    finish_png();
     if (recorder_) recorder_->write_summary(accepted_, rejected_);
   }
 
@@ -216,7 +240,7 @@ class SimNode {
     rosgraph_msgs::Clock clock;
     clock.clock = stamp;
     clock_pub_.publish(clock);
-    if (sim_->view_frames() != last_view_frame_) publish_view(stamp);
+    if (sim_->view_frames() != last_view_frame_) publish_view();
     if (sim_->has_fluid() && sim_->fluid_outputs().time_s != last_fluid_time_s_) publish_fluid();
     if (!sim_->has_tool()) return;
     const auto w = sim_->tool_wrench();
@@ -315,13 +339,14 @@ class SimNode {
 
   // The scope's newest frame as Image + CameraInfo, and as a PNG in ~output_dir (a failed write is
   // logged once and turns the PNG output off; the simulation goes on).
-  void publish_view(const ros::Time& stamp) {
+  void publish_view() {
     last_view_frame_ = sim_->view_frames();
-    const tessera::render::Frame* f = sim_->view_frame();
-    if (!f) return;
+    const tessera::world::ViewFrame* view = sim_->view_frame();
+    if (!view) return;
+    const tessera::render::Frame* f = &view->frame;
     const tessera::render::CameraModel& c = *sim_->view_camera();
     std_msgs::Header header;
-    header.stamp = stamp;
+    header.stamp = to_ros(tessera::sim::seconds_to_ns(view->time_s));
     header.frame_id = sim_->tool().name;
     sensor_msgs::Image img;
     img.header = header;
@@ -341,8 +366,14 @@ class SimNode {
     if (png_dir_.empty()) return;
     char name[32];
     std::snprintf(name, sizeof name, "scope_%05lld.png", static_cast<long long>(last_view_frame_));
+    finish_png();
+    if (!png_dir_.empty()) png_writer_->post(PngFile{std::filesystem::path(png_dir_) / name, f->width_px, f->height_px, f->rgb});
+  }
+  // Waits for the PNG file being written, if any.
+  void finish_png() {
+    if (!png_writer_ || !png_writer_->in_flight()) return;
     try {
-      tessera::render::write_png(std::filesystem::path(png_dir_) / name, f->width_px, f->height_px, f->rgb);
+      png_writer_->take();
     } catch (const tessera::Error& e) {
       ROS_ERROR("tessera_sim: %s; no more scope frames are written", e.what());
       png_dir_.clear();
@@ -441,6 +472,7 @@ class SimNode {
   long tunnelled_reported_ = 0;
   ros::Publisher image_pub_, info_pub_;  // the renderer component's frames
   std::string png_dir_;                  // where they are written, empty = not written
+  std::unique_ptr<tessera::sim::AsyncStep<PngFile, std::filesystem::path>> png_writer_;  // with png_dir_
   std::int64_t last_view_frame_ = 0;
   std::mutex mutex_;
   std::atomic<bool> paused_{false};
