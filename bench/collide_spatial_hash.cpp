@@ -2,9 +2,9 @@
 // ("A Flexible Framework for Highly-Modular Surgical Simulation Systems", ISBMS 2006, §6.2:
 // 3,589 / 5,598 / 10,398 tets at R = 300 / 170 / 40 Hz on one 2.2 GHz Opteron 275 thread).
 //
-// One update is what the paper's R counts: SpatialHash::detect on every object of the scene — all
-// tets hashed into the table, every vertex of every object (uterus and pathologies, self-collision
-// on) tested against the tets of its bucket, each contact with its barycentrics and penetration
+// One update is what the paper's R counts: SpatialHash::detect on every object of the scene — every
+// vertex of every object (uterus and pathologies, self-collision on) hashed into the table, and tested
+// against every tet whose box overlaps its cell, each contact with its barycentrics and penetration
 // estimate. Scenes: a procedural uterine wall with a myoma (a 12 mm wide, 9 mm tall sessile mass) or
 // 1 or 3 polyps (7 × 6 mm, 192 tets, the size of the paper's 206-tet pathology) whose bases sit 1 mm
 // inside the wall, so there are real inter-object contacts. The wall's resolution is the one whose
@@ -19,7 +19,9 @@
 // wake-up latency — and the rates and speed-ups of both. Then the phases (SpatialHashStats).
 //
 // Usage: bench_collide_spatial_hash [--seconds S = 1] [--repeat R = 1] [--threads N = 2]
-//                                   [--cell-scale F = 1] [--scene 0|1|2]
+//                                   [--cell-scale F = 1] [--table-scale G = 1] [--scene 0|1|2]
+// --cell-scale: cell size = F x the mean edge length; --table-scale: table size = the prime >= G x
+// 2 (vertices + tets).
 // Each case runs R times for S seconds; the run with the smallest wall time is printed.
 #include <omp.h>
 #include <time.h>
@@ -116,7 +118,7 @@ struct Result {
   long updates = 0;
 };
 
-Result run(const Built& scene, int threads, double cell_scale, double seconds) {
+Result run(const Built& scene, int threads, double cell_scale, double table_scale, double seconds) {
   std::vector<Eigen::Matrix3Xd> x;
   for (const mesh::TetMesh& m : scene.meshes) x.push_back(m.positions_m);
   std::vector<const collide::CollisionTopology*> objects;
@@ -124,6 +126,8 @@ Result run(const Built& scene, int threads, double cell_scale, double seconds) {
   for (std::size_t i = 0; i < x.size(); ++i) objects.push_back(&scene.topology[i]), positions.push_back(&x[i]);
   collide::SpatialHashModel model;
   model.num_threads = threads;
+  if (table_scale != 1.0)   // the default table size (the prime ≥ 2 (vertices + tets)), scaled
+    model.table_size = collide::next_prime(static_cast<int>(std::max(2.0, table_scale * 2 * (scene.vertices + scene.tets))));
   if (cell_scale != 1.0) {
     collide::SpatialHash probe;   // the default (mean edge length) cell size, scaled
     std::vector<collide::VertexTetContact> c;
@@ -160,6 +164,7 @@ Result run(const Built& scene, int threads, double cell_scale, double seconds) {
     }
     r.phases.threads = st.threads;
     r.phases.tet_cells += st.tet_cells;
+    r.phases.tet_rows += st.tet_rows;
     r.phases.bucket_vertices += st.bucket_vertices;
     r.phases.box_hits += st.box_hits;
     r.phases.barycentric_tests += st.barycentric_tests;
@@ -177,6 +182,7 @@ Result run(const Built& scene, int threads, double cell_scale, double seconds) {
     r.phases.sum_thread_cpu_s[p] /= n;
   }
   r.phases.tet_cells = std::lround(r.phases.tet_cells / n);
+  r.phases.tet_rows = std::lround(r.phases.tet_rows / n);
   r.phases.bucket_vertices = std::lround(r.phases.bucket_vertices / n);
   r.phases.box_hits = std::lround(r.phases.box_hits / n);
   r.phases.barycentric_tests = std::lround(r.phases.barycentric_tests / n);
@@ -186,7 +192,7 @@ Result run(const Built& scene, int threads, double cell_scale, double seconds) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  double seconds = 1.0, cell_scale = 1.0;
+  double seconds = 1.0, cell_scale = 1.0, table_scale = 1.0;
   int repeat = 1, max_threads = 2, only_scene = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -198,13 +204,14 @@ int main(int argc, char** argv) {
     else if (a == "--repeat") repeat = std::atoi(argv[++i]);
     else if (a == "--threads") max_threads = std::atoi(argv[++i]);
     else if (a == "--cell-scale") cell_scale = std::atof(argv[++i]);
+    else if (a == "--table-scale") table_scale = std::atof(argv[++i]);
     else if (a == "--scene") only_scene = std::atoi(argv[++i]);
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
     }
   }
-  if (!(seconds > 0) || repeat < 1 || max_threads < 1 || !(cell_scale > 0) || only_scene > 2) {
+  if (!(seconds > 0) || repeat < 1 || max_threads < 1 || !(cell_scale > 0) || !(table_scale > 0) || only_scene > 2) {
     std::fprintf(stderr, "bad option value\n");
     return 2;
   }
@@ -233,7 +240,7 @@ int main(int argc, char** argv) {
     for (int threads = 1; threads <= max_threads; ++threads) {
       Result best;
       for (int k = 0; k < repeat; ++k) {
-        const Result r = run(b, threads, cell_scale, seconds);
+        const Result r = run(b, threads, cell_scale, table_scale, seconds);
         if (k == 0 || r.wall_ms < best.wall_ms) best = r;
       }
       if (threads == 1) one = best;
@@ -246,11 +253,11 @@ int main(int argc, char** argv) {
       const collide::SpatialHashStats& p = best.phases;
       std::snprintf(line, sizeof line,
                     "%-20s %3d  wall %6.3f %6.3f %6.3f %6.3f %6.3f  busiest-cpu %6.3f %6.3f %6.3f %6.3f %6.3f"
-                    "  cells %7ld  found %7ld  box %7ld  bary %6ld",
+                    "  cells %7ld  rows %7ld  found %7ld  box %7ld  bary %6ld",
                     s.label, p.threads, 1e3 * p.wall_s[0], 1e3 * p.wall_s[1], 1e3 * p.wall_s[2], 1e3 * p.wall_s[3],
                     1e3 * p.wall_s[4], 1e3 * p.max_thread_cpu_s[0], 1e3 * p.max_thread_cpu_s[1],
                     1e3 * p.max_thread_cpu_s[2], 1e3 * p.max_thread_cpu_s[3], 1e3 * p.max_thread_cpu_s[4],
-                    p.tet_cells, p.bucket_vertices, p.box_hits, p.barycentric_tests);
+                    p.tet_cells, p.tet_rows, p.bucket_vertices, p.box_hits, p.barycentric_tests);
       phase_lines.push_back(line);
     }
     std::printf("%-20s uterus %d x %d cells, %d layers; %zu objects\n", "", b.uterus.cells_across,
@@ -259,8 +266,9 @@ int main(int argc, char** argv) {
   std::printf("# cpu_ms: process CPU per update (all threads); path_ms: sum over phases of the busiest thread's CPU\n");
   std::printf("# spdup, sp_path: 1-thread wall_ms / wall_ms and path_ms / path_ms; vs_seed, vs_s_pt: Hz and Hz_path"
               " / the paper's 1-thread R (goal >= 10)\n");
-  std::printf("# phases (ms per update): check, vertex hashing, table, tet pass, merge; cells: (tet, cell) pairs;"
-              " found: vertices in their buckets; box: of those in the float box, not the tet's nodes; bary: of those in the cell and the exact box\n");
+  std::printf("# phases (ms per update): check, vertex hashing, table, tet pass, merge; cells, rows: (tet, cell) and"
+              " (tet, row) pairs; found: vertices in the rows' bucket runs; box: of those in the quantised box, not the"
+              " tet's nodes; bary: of those in the row visited\n");
   for (const std::string& l : phase_lines) std::printf("%s\n", l.c_str());
   return 0;
 }

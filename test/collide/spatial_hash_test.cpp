@@ -243,10 +243,11 @@ TEST(SpatialHash, EqualsBruteForceOnTenThousandRandomScenes) {
   EXPECT_GT(degenerate_skipped, 1500);
 }
 
-// Far from the origin (3·10⁴ m, where a float's spacing is 2 mm against a 1e-6 m box margin) the
-// float copies the filter compares round onto the tets' box bounds: a vertex planted exactly on
-// another object's corner or face is still found, and the list still equals brute force.
-TEST(SpatialHash, FloatFilterStaysConservativeFarFromTheOrigin) {
+// Far from the origin (3·10⁴ m, where a double's spacing is 4e-12 m against a 1e-6 m box margin)
+// the quantised coordinates the filter compares (relative to the first tet's first node, 1/1024 of
+// a cell) still keep every vertex on a tet's box bounds: a vertex planted exactly on another
+// object's corner or face is still found, and the list still equals brute force.
+TEST(SpatialHash, QuantisedFilterStaysConservativeFarFromTheOrigin) {
   std::mt19937 rng(20261213);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const Eigen::Vector3d far(3.1e4, -2.7e4, 2.9e4);
@@ -406,6 +407,41 @@ TEST(SpatialHash, OversizedTetIsAnErrorAndFarVertexFindsNothing) {
   std::vector<VertexTetContact> brute;
   SpatialHash::detect_brute_force(SpatialHashModel{}, {&topo, &points}, {&box.positions_m, &p}, &brute);
   expect_same_contacts(c, brute, "far points");
+}
+
+// A tet more than 2²⁰ cells from the first tet's first node is an Error naming its object and tet;
+// the detector is not corrupted by it (the next update, with the object moved back, equals brute
+// force), and a degenerate tet out there is skipped as it holds no vertex.
+TEST(SpatialHash, TetBeyondTheQuantisedRangeIsAnError) {
+  const mesh::TetMesh a = mesh::make_box({0, 0, 0}, {1, 1, 1}, 2, 2, 2);
+  mesh::TetMesh b = mesh::make_box({0, 0, 0}, {1, 1, 1}, 1, 1, 1);
+  const CollisionTopology ta = make_collision_topology(a.tets, a.num_nodes());
+  const CollisionTopology tb = make_collision_topology(b.tets, b.num_nodes());
+  SpatialHashModel model;
+  model.cell_size_m = 0.5;
+  SpatialHash hash(model);
+  Eigen::Matrix3Xd far = b.positions_m;
+  far.row(1).array() += 1.1 * 0.5 * (1 << 20);   // 1.1 × 2²⁰ cells along y
+  std::vector<VertexTetContact> c;
+  try {
+    hash.detect({&ta, &tb}, {&a.positions_m, &far}, &c);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.context().field, "collision object 1");
+    EXPECT_EQ(e.context().element, 0);
+    EXPECT_NE(std::string(e.what()).find("2^20 hash cells"), std::string::npos) << e.what();
+  }
+  b.positions_m.array() += 0.3;   // overlapping the first box
+  std::vector<VertexTetContact> brute;
+  hash.detect({&ta, &tb}, {&a.positions_m, &b.positions_m}, &c);
+  SpatialHash::detect_brute_force(model, {&ta, &tb}, {&a.positions_m, &b.positions_m}, &brute);
+  ASSERT_GT(brute.size(), 8u);
+  expect_same_contacts(c, brute, "after the error");
+  Eigen::Matrix3Xd flat = far;
+  flat.row(2).setConstant(0.25);   // every far tet flat: zero volume, skipped
+  hash.detect({&ta, &tb}, {&a.positions_m, &flat}, &c);
+  SpatialHash::detect_brute_force(model, {&ta, &tb}, {&a.positions_m, &flat}, &brute);
+  expect_same_contacts(c, brute, "flat far tets");
 }
 
 // Self-collision: one object made of two overlapping boxes (not connected) finds each box's nodes

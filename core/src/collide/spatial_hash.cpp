@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -18,16 +19,20 @@
 namespace tessera::collide {
 namespace {
 
-constexpr std::uint32_t kP1 = 73856093, kP2 = 19349663, kP3 = 83492791;
+constexpr std::uint32_t kP1 = 73856093, kP2 = 19349663;
 // A tet whose bounding box covers more cells than this is an Error (a cell size far too small for
-// the mesh, or an exploded element) rather than an unbounded pass. It also keeps every axis of a
-// tet's cell range under 2²¹ cells, so the 21-bit fields of cell_key() are distinct within it.
+// the mesh, or an exploded element) rather than an unbounded pass.
 constexpr long kMaxCellsPerTet = 1L << 21;
 // Below this many vertices plus tets an update runs on one thread: waking the team costs more than it saves.
 constexpr long kMinParallelItems = 1024;
-// Cell indices of tet boxes must stay exact in 64-bit integers; vertices beyond are clamped to it
-// (no tet reaches them, and the clamp keeps the double → integer conversion defined).
-constexpr double kMaxCellIndex = 1e12;
+// Coordinates are quantised, relative to the first tet's first node, as q = ⌊(x − origin) 2¹⁰ / l⌋ in
+// 32-bit integers: 1/1024 of a cell, cell index q >> 10. A tet whose box reaches beyond ±kMaxQuantum
+// (2²⁰ cells) is an Error; vertices beyond are clamped past it, where no tet reaches.
+constexpr int kQuantumBits = 10;
+constexpr std::int64_t kMaxQuantum = std::int64_t{1} << 30;
+constexpr double kClampQuantum = static_cast<double>(kMaxQuantum + (1 << kQuantumBits));
+// Table entries the box filter takes at a time: two vectors of eight 16-bit lanes.
+constexpr int kBlock = 16;
 
 // D⁻¹ (row-major) and x0 of a tet's barycentric test.
 struct TetFrame {
@@ -78,30 +83,26 @@ Eigen::Vector4d lambda_of(const TetFrame& t, const double* p) {
 
 bool inside(const Eigen::Vector4d& lambda, double tolerance) { return lambda.minCoeff() >= -tolerance; }
 
-// The float copy of a coordinate the tet pass's box filter compares. Clamping to ±FLT_MAX and
-// rounding to nearest are both non-decreasing, so lo ≤ x ≤ hi in double implies
-// to_float(lo) ≤ to_float(x) ≤ to_float(hi): the float filter never drops a vertex the exact test keeps.
-float to_float(double v) {
-  constexpr double kMax = std::numeric_limits<float>::max();
-  return static_cast<float>(std::min(kMax, std::max(-kMax, v)));
-}
-
 // ⌊v⌋ for |v| < 2⁶³ without a libm call (the x86-64 baseline has no SSE4.1 rounding instruction).
 std::int64_t floor_to_int(double v) {
   const auto t = static_cast<std::int64_t>(v);
   return t - (static_cast<double>(t) > v);
 }
 
-std::uint32_t hash_key(std::int64_t i, std::int64_t j, std::int64_t k) {
-  return (static_cast<std::uint32_t>(i) * kP1) ^ (static_cast<std::uint32_t>(j) * kP2) ^
-         (static_cast<std::uint32_t>(k) * kP3);
+// The hash of the cells (i, j, ·): a row along z. A cell's key is row_key(i, j) + k (32-bit), so the
+// cells of one row take consecutive buckets (see the header).
+std::uint32_t row_key(std::int64_t i, std::int64_t j) {
+  return (static_cast<std::uint32_t>(i) * kP1) ^ (static_cast<std::uint32_t>(j) * kP2);
 }
 
-// The cell's indices modulo 2²¹, packed: equal keys within one tet's cell range mean the same cell.
-std::uint64_t cell_key(std::int64_t i, std::int64_t j, std::int64_t k) {
-  constexpr std::uint64_t mask = (std::uint64_t{1} << 21) - 1;
-  return ((static_cast<std::uint64_t>(i) & mask) << 42) | ((static_cast<std::uint64_t>(j) & mask) << 21) |
-         (static_cast<std::uint64_t>(k) & mask);
+// Lane-wise signed 32-bit min and max (SSE4.1's pminsd / pmaxsd, not in the x86-64 baseline).
+__m128i min_epi32(__m128i a, __m128i b) {
+  const __m128i a_greater = _mm_cmpgt_epi32(a, b);
+  return _mm_or_si128(_mm_and_si128(a_greater, b), _mm_andnot_si128(a_greater, a));
+}
+__m128i max_epi32(__m128i a, __m128i b) {
+  const __m128i a_greater = _mm_cmpgt_epi32(a, b);
+  return _mm_or_si128(_mm_and_si128(a_greater, a), _mm_andnot_si128(a_greater, b));
 }
 
 // h mod n by two multiplications instead of a division (Lemire, Kaser, Kurz, "Faster remainder by
@@ -309,8 +310,16 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
   }
   const int n = table_size_;
   const std::uint64_t M = table_size_inverse_;
-  const double inv_l = 1.0 / cell_size_m_;
+  const double s = (1 << kQuantumBits) / cell_size_m_;   // quanta per metre
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  for (int o = 0; o < num_objects; ++o)
+    if (objects[o]->tets.cols() > 0) {
+      origin = positions_m[o]->col(objects[o]->tets(0, 0));
+      break;
+    }
   const double margin_scale = 4.0 * model_.barycentric_tolerance + 1e-6;
+  // Below this extent (quanta) the inflation margin_scale (extent + 2) is under one quantum.
+  const std::int64_t small_extent = static_cast<std::int64_t>(std::min(1e9, 1.0 / margin_scale)) - 2;
   const double tolerance = model_.barycentric_tolerance;
   const double degenerate_ratio = model_.degenerate_volume_ratio;
   const int threads = num_vertices + num_tets < kMinParallelItems ? 1
@@ -343,24 +352,27 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     // took 2.3× its one-thread time and the tet pass 1.16× half its one-thread time (3 polyps
     // scene), where the copy costs every thread 0.08 ms and no barrier.
     w.vertex_bucket.resize(num_vertices);
-    w.vertex_cell.resize(num_vertices);
+    w.vertex_q.resize(num_vertices);
     w.vertices.resize(num_vertices);
-    for (std::vector<float>* column : {&w.vertex_x, &w.vertex_y, &w.vertex_z}) column->resize(num_vertices + 8, 0.0f);
+    for (std::vector<std::uint16_t>* column : {&w.vertex_qx, &w.vertex_qy, &w.vertex_qz})
+      column->resize(num_vertices + kBlock, 0);
     w.vertex_slot.resize(num_vertices);
     w.bucket_begin.resize(n + 1);
 
-    // Phase 1, vertex hashing.
+    // Phase 1, vertex hashing: quantised coordinates q = ⌊(x − origin) s⌋, s = 2¹⁰ / l, clamped to
+    // ±(kMaxQuantum + 2¹⁰) (beyond every cell a tet may reach, checked below), then the cell
+    // q >> 10 and its bucket.
     for (int o = 0; o < num_objects; ++o) {
       const Eigen::Matrix3Xd& x = *positions_m[o];
       for (int i = 0; i < x.cols(); ++i) {
         const long gv = object_vertex_offset_[o] + i;
-        // A vertex beyond the cells any tet may reach (checked below) is clamped to them: no tet
-        // holds it, and the clamp keeps the conversion to an integer defined.
-        std::int64_t c[3];
+        std::int32_t* q = w.vertex_q[gv].data();
         for (int a = 0; a < 3; ++a)
-          c[a] = floor_to_int(std::min(kMaxCellIndex + 1.0, std::max(-kMaxCellIndex - 1.0, x(a, i) * inv_l)));
-        w.vertex_bucket[gv] = fast_mod(hash_key(c[0], c[1], c[2]), M, n);
-        w.vertex_cell[gv] = cell_key(c[0], c[1], c[2]);
+          q[a] = static_cast<std::int32_t>(floor_to_int(std::min(kClampQuantum, std::max(-kClampQuantum, (x(a, i) - origin[a]) * s))));
+        q[3] = 0;
+        w.vertex_bucket[gv] = fast_mod(row_key(q[0] >> kQuantumBits, q[1] >> kQuantumBits) +
+                                           static_cast<std::uint32_t>(q[2] >> kQuantumBits),
+                                       M, n);
       }
     }
     end_phase(1);
@@ -379,13 +391,13 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         for (int i = static_cast<int>(x.cols()) - 1; i >= 0; --i) {
           const long gv = object_vertex_offset_[o] + i;
           const int slot = --end_of[w.vertex_bucket[gv]];
+          const std::int32_t* q = w.vertex_q[gv].data();
           detail::HashedVertex& h = w.vertices[slot];
-          for (int a = 0; a < 3; ++a) h.x[a] = x(a, i);
-          h.cell = w.vertex_cell[gv];
-          w.vertex_x[slot] = to_float(x(0, i));
-          w.vertex_y[slot] = to_float(x(1, i));
-          w.vertex_z[slot] = to_float(x(2, i));
+          for (int a = 0; a < 3; ++a) h.x[a] = x(a, i), h.cell[a] = q[a] >> kQuantumBits;
           h.vertex = static_cast<int>(gv);
+          w.vertex_qx[slot] = static_cast<std::uint16_t>(q[0]);
+          w.vertex_qy[slot] = static_cast<std::uint16_t>(q[1]);
+          w.vertex_qz[slot] = static_cast<std::uint16_t>(q[2]);
           w.vertex_slot[gv] = slot;
         }
       }
@@ -397,114 +409,131 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     // Phase 3, tet pass: this thread's contiguous range of global tets.
     w.contacts.clear();
     w.error_tet = -1;
-    w.tet_cells = w.bucket_vertices = w.box_hits = w.barycentric_tests = 0;
+    w.tet_cells = w.tet_rows = w.bucket_vertices = w.box_hits = w.barycentric_tests = 0;
     {
       const long t_begin = num_tets * tid / nt, t_end = num_tets * (tid + 1) / nt;
-      long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
+      long tet_cells = 0, tet_rows = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
       const detail::HashedVertex* table = w.vertices.data();
-      float* table_x = w.vertex_x.data();
-      const float *table_y = w.vertex_y.data(), *table_z = w.vertex_z.data();
+      const __m128i* vertex_q = reinterpret_cast<const __m128i*>(w.vertex_q.data());
+      std::uint16_t* table_qx = w.vertex_qx.data();
+      const std::uint16_t *table_qy = w.vertex_qy.data(), *table_qz = w.vertex_qz.data();
       const int* begin_of = w.bucket_begin.data();
       int o = object_of(object_tet_offset_, t_begin);
       for (long g = t_begin; g < t_end; ++g) {
         while (g >= object_tet_offset_[o + 1]) ++o;
         const CollisionTopology& topo = *objects[o];
-        const Eigen::Matrix3Xd& x = *positions_m[o];
         const int t = static_cast<int>(g - object_tet_offset_[o]);
-        const int n0 = topo.tets(0, t), n1 = topo.tets(1, t), n2 = topo.tets(2, t), n3 = topo.tets(3, t);
-        // The tet's own nodes are hidden from the filter for the tet's duration: their float x in
-        // this thread's copy of the table is NaN, which fails every comparison. Four stores and four
-        // restores per tet, where comparing every lane's index with the four nodes cost 9 of the
-        // filter's 24 instructions per four vertices; issued before the box is computed, so that the
-        // filter's 16-byte loads of those entries do not wait on the 4-byte stores (5 % on the
-        // myoma scene).
         const int vo = object_vertex_offset_[o];
-        const int own_slot[4] = {w.vertex_slot[vo + n0], w.vertex_slot[vo + n1], w.vertex_slot[vo + n2],
-                                 w.vertex_slot[vo + n3]};
-        float own_x[4];
-        for (int a = 0; a < 4; ++a)
-          own_x[a] = table_x[own_slot[a]], table_x[own_slot[a]] = std::numeric_limits<float>::quiet_NaN();
-        auto unhide = [&] {
-          for (int a = 0; a < 4; ++a) table_x[own_slot[a]] = own_x[a];
-        };
-        const Eigen::Vector3d x0 = x.col(n0), x1 = x.col(n1), x2 = x.col(n2), x3 = x.col(n3);
-        Eigen::Vector3d lo = x0.cwiseMin(x1).cwiseMin(x2.cwiseMin(x3)), hi = x0.cwiseMax(x1).cwiseMax(x2.cwiseMax(x3));
-        // Inflate so every point the λ ≥ −tol test accepts is inside: such a point is within
-        // 4 tol (box extent) of the box, plus a rounding allowance of 1e-6 of the extent.
-        const double margin = margin_scale * (hi - lo).maxCoeff();
-        lo.array() -= margin;
-        hi.array() += margin;
+        const int own0 = vo + topo.tets(0, t), own1 = vo + topo.tets(1, t), own2 = vo + topo.tets(2, t),
+                  own3 = vo + topo.tets(3, t);
+        // The box, in quantised coordinates: the nodes' (q is monotone in x, so every point of the
+        // nodes' box maps into it), inflated by Δ quanta so that it holds every point the λ ≥ −tol test
+        // accepts — within 4 tol (box extent) of the nodes' box, plus a rounding allowance of 1e-6 of
+        // the extent, plus one quantum for the rounding of q.
+        __m128i q_min, q_max;
+        {
+          const __m128i a = vertex_q[own0], b = vertex_q[own1], c = vertex_q[own2], d = vertex_q[own3];
+          q_min = min_epi32(min_epi32(a, b), min_epi32(c, d));
+          q_max = max_epi32(max_epi32(a, b), max_epi32(c, d));
+        }
+        const __m128i q_ext = _mm_sub_epi32(q_max, q_min);
+        const __m128i q_ext2 = max_epi32(q_ext, _mm_shuffle_epi32(q_ext, _MM_SHUFFLE(3, 0, 2, 1)));
+        const std::int64_t extent = _mm_cvtsi128_si32(max_epi32(q_ext2, _mm_shuffle_epi32(q_ext, _MM_SHUFFLE(3, 1, 0, 2))));
+        const std::int64_t inflate =
+            extent < small_extent ? 2 : 2 + static_cast<std::int64_t>(margin_scale * static_cast<double>(extent + 2));
+        std::int64_t q_lo[3], q_hi[3];
+        q_lo[0] = _mm_cvtsi128_si32(q_min) - inflate;
+        q_lo[1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_min, _MM_SHUFFLE(3, 2, 1, 1))) - inflate;
+        q_lo[2] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_min, _MM_SHUFFLE(3, 2, 1, 2))) - inflate;
+        q_hi[0] = _mm_cvtsi128_si32(q_max) + inflate;
+        q_hi[1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_max, _MM_SHUFFLE(3, 2, 1, 1))) + inflate;
+        q_hi[2] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_max, _MM_SHUFFLE(3, 2, 1, 2))) + inflate;
         TetFrame frame;
         int frame_state = 0;   // 0: not formed yet, 1: valid, −1: degenerate
-        if (std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()) * inv_l > kMaxCellIndex) {
-          unhide();
-          if (!tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame)) continue;   // never holds a vertex
+        auto form_frame = [&] {
+          const Eigen::Matrix3Xd& x = *positions_m[o];
+          frame_state = tet_frame(x.col(own0 - vo), x.col(own1 - vo), x.col(own2 - vo), x.col(own3 - vo), degenerate_ratio, &frame)
+                            ? 1 : -1;
+        };
+        if (std::min(std::min(q_lo[0], q_lo[1]), q_lo[2]) < -kMaxQuantum ||
+            std::max(std::max(q_hi[0], q_hi[1]), q_hi[2]) > kMaxQuantum) {
+          form_frame();
+          if (frame_state < 0) continue;   // a degenerate tet never holds a vertex
           w.error_tet = g;
-          w.error = "tet lies too far from the origin for hash cell size " + std::to_string(cell_size_m_) + " m";
+          w.error = "tet lies more than 2^20 hash cells of " + std::to_string(cell_size_m_) +
+                    " m from the first tet's first node";
           break;
         }
-        const std::int64_t i0 = floor_to_int(lo.x() * inv_l), i1 = floor_to_int(hi.x() * inv_l);
-        const std::int64_t j0 = floor_to_int(lo.y() * inv_l), j1 = floor_to_int(hi.y() * inv_l);
-        const std::int64_t k0 = floor_to_int(lo.z() * inv_l), k1 = floor_to_int(hi.z() * inv_l);
+        const std::int64_t i0 = q_lo[0] >> kQuantumBits, i1 = q_hi[0] >> kQuantumBits;
+        const std::int64_t j0 = q_lo[1] >> kQuantumBits, j1 = q_hi[1] >> kQuantumBits;
+        const std::int64_t k0 = q_lo[2] >> kQuantumBits, k1 = q_hi[2] >> kQuantumBits;
         if ((i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1) > kMaxCellsPerTet) {
-          unhide();
-          if (!tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame)) continue;
+          form_frame();
+          if (frame_state < 0) continue;
           w.error_tet = g;
           w.error = "tet covers more than " + std::to_string(kMaxCellsPerTet) + " hash cells of " +
                     std::to_string(cell_size_m_) + " m";
           break;
         }
+        // The filter's operands, broadcast to the eight 16-bit lanes: the box's low corner modulo 2¹⁶
+        // and its width, or 0xFFFF (every vertex passes that axis) for a box 2¹⁶ − 1 quanta or wider.
+        std::uint16_t lo16[3], width16[3];
+        for (int a = 0; a < 3; ++a) {
+          lo16[a] = static_cast<std::uint16_t>(q_lo[a]);
+          width16[a] = static_cast<std::uint16_t>(std::min<std::int64_t>(q_hi[a] - q_lo[a], 0xFFFF));
+        }
+        // The tet's own nodes are hidden from the filter for the tet's duration: their x quantum in
+        // this thread's copy of the table is the box's low corner − 1, 0xFFFF quanta past its width.
+        // Four stores and four restores per tet, where letting the four through cost 60 % more time
+        // (myoma scene); a survivor is still checked against the four nodes, for boxes of width 0xFFFF.
+        const int own_slot[4] = {w.vertex_slot[own0], w.vertex_slot[own1], w.vertex_slot[own2], w.vertex_slot[own3]};
+        const std::uint16_t own_qx[4] = {table_qx[own_slot[0]], table_qx[own_slot[1]], table_qx[own_slot[2]],
+                                         table_qx[own_slot[3]]};
+        const std::uint16_t hidden = static_cast<std::uint16_t>(lo16[0] - 1);
+        table_qx[own_slot[0]] = hidden, table_qx[own_slot[1]] = hidden;
+        table_qx[own_slot[2]] = hidden, table_qx[own_slot[3]] = hidden;
+        const __m128i flo_x = _mm_set1_epi16(static_cast<short>(lo16[0])), fw_x = _mm_set1_epi16(static_cast<short>(width16[0]));
+        const __m128i flo_y = _mm_set1_epi16(static_cast<short>(lo16[1])), fw_y = _mm_set1_epi16(static_cast<short>(width16[1]));
+        const __m128i flo_z = _mm_set1_epi16(static_cast<short>(lo16[2])), fw_z = _mm_set1_epi16(static_cast<short>(width16[2]));
         // With self-collision off, no vertex of the tet's object is tested.
         const int other_begin = topo.self_collision ? 0 : vo, other_end = topo.self_collision ? 0 : object_vertex_offset_[o + 1];
-        const double lo_x = lo.x(), lo_y = lo.y(), lo_z = lo.z(), hi_x = hi.x(), hi_y = hi.y(), hi_z = hi.z();
-        // The filter's operands, broadcast to the four lanes: the float box.
-        const __m128 flo_x = _mm_set1_ps(to_float(lo_x)), flo_y = _mm_set1_ps(to_float(lo_y)),
-                     flo_z = _mm_set1_ps(to_float(lo_z)), fhi_x = _mm_set1_ps(to_float(hi_x)),
-                     fhi_y = _mm_set1_ps(to_float(hi_y)), fhi_z = _mm_set1_ps(to_float(hi_z));
-        // Bits 0–3: the table entries e .. e + 3 inside the float box (own nodes never are).
-        auto filter4 = [&](int e) {
-          const __m128 px = _mm_loadu_ps(table_x + e), py = _mm_loadu_ps(table_y + e), pz = _mm_loadu_ps(table_z + e);
-          return _mm_movemask_ps(_mm_and_ps(_mm_and_ps(_mm_and_ps(_mm_cmpge_ps(px, flo_x), _mm_cmple_ps(px, fhi_x)),
-                                                       _mm_and_ps(_mm_cmpge_ps(py, flo_y), _mm_cmple_ps(py, fhi_y))),
-                                            _mm_and_ps(_mm_cmpge_ps(pz, flo_z), _mm_cmple_ps(pz, fhi_z))));
+        // Lanes of the eight table entries e .. e + 7 outside the box on some axis: nonzero 16-bit
+        // words. Per axis, d = q − q_lo modulo 2¹⁶, then d − width saturated at 0 is nonzero iff
+        // d > width: a vertex inside the box has 0 ≤ q − q_lo ≤ width < 2¹⁶, so it always passes.
+        auto outside8 = [&](int e) {
+          const __m128i dx = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(table_qx + e)), flo_x);
+          const __m128i dy = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(table_qy + e)), flo_y);
+          const __m128i dz = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(table_qz + e)), flo_z);
+          return _mm_or_si128(_mm_or_si128(_mm_subs_epu16(dx, fw_x), _mm_subs_epu16(dy, fw_y)), _mm_subs_epu16(dz, fw_z));
         };
-        // One flat loop over the box's cells, (i, j, k) advanced like an odometer without branches:
-        // nested loops of 1–3 trips each cost a mispredicted exit per level.
-        const long num_cells = (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1);
-        tet_cells += num_cells;
-        std::int64_t i = i0, j = j0, k = k0;
-        for (long cell = 0; cell < num_cells && frame_state >= 0; ++cell) {
-          const std::uint32_t b = fast_mod(hash_key(i, j, k), M, n);
-          const std::uint64_t key = cell_key(i, j, k);
-          const bool wrap_k = k == k1, wrap_j = wrap_k & (j == j1);
-          k = wrap_k ? k0 : k + 1;
-          j = wrap_j ? j0 : j + wrap_k;
-          i += wrap_j;
-          const int e_end = begin_of[b + 1];
-          bucket_vertices += e_end - begin_of[b];
-          // The filter, eight of the bucket's vertices at a time (two 4-float vectors): a lane survives
-          // if it is one of the bucket's, inside the float box and not a node of the tet. Most buckets
-          // have at most eight vertices (3.6 on average on the bench's scenes), so this is mostly one
-          // pass with no data-dependent branch (an empty bucket too: its lanes are all masked); the
-          // survivors, 2 per hundred vertices, go to the exact tests. The scalar per-vertex loop took
-          // twice as long; four at a time 4 % and sixteen 11 % longer than eight (myoma scene).
-          int e = begin_of[b];
+        // The vertices of table entries [e, e_end), kBlock at a time: a lane survives if it is one of
+        // the range's and inside the quantised box (own nodes never are). A row's range has 7.6
+        // vertices on average on the bench's myoma scene, so this is mostly one pass with no
+        // data-dependent branch (an empty range too: its lanes are all masked); the survivors, 2 per
+        // hundred vertices, go to the barycentric test. A survivor counts only if its cell is in row
+        // (ri, rj) — or is cell (ri, rj, rk) where the row is looked up cell by cell: a vertex of
+        // another row or cell in the same buckets (a hash collision) is tested on the visit of its own,
+        // which the box covers if the vertex is inside, so each vertex once per tet.
+        auto sweep = [&](int e, int e_end, std::int64_t ri, std::int64_t rj, std::int64_t rk, bool whole_row)
+            __attribute__((always_inline)) {
+          bucket_vertices += e_end - e;
           do {
             const int left = e_end - e;
-            int lanes = (filter4(e) | filter4(e + 4) << 4) & (left >= 8 ? 0xFF : (1 << left) - 1);
+            const __m128i zero = _mm_setzero_si128();
+            int lanes = _mm_movemask_epi8(_mm_packs_epi16(_mm_cmpeq_epi16(outside8(e), zero),
+                                                          _mm_cmpeq_epi16(outside8(e + 8), zero)));
+            lanes &= left >= kBlock ? 0xFFFF : (1 << left) - 1;
             while (lanes != 0) {
               const int slot = e + __builtin_ctz(lanes);
               lanes &= lanes - 1;
               ++box_hits;
               const detail::HashedVertex& v = table[slot];
               const int vertex = v.vertex;
-              // Another cell of this bucket (a hash collision) is skipped: the visit of its own cell,
-              // which the box covers if the vertex is inside, tests it, so each vertex once per tet.
-              if (v.cell != key || (vertex >= other_begin && vertex < other_end) || !(v.x[0] >= lo_x) ||
-                  !(v.x[0] <= hi_x) || !(v.x[1] >= lo_y) || !(v.x[1] <= hi_y) || !(v.x[2] >= lo_z) || !(v.x[2] <= hi_z))
+              if (v.cell[0] != ri || v.cell[1] != rj || (!whole_row && v.cell[2] != rk) || vertex == own0 ||
+                  vertex == own1 || vertex == own2 || vertex == own3 || (vertex >= other_begin && vertex < other_end))
                 continue;
-              if (frame_state == 0) frame_state = tet_frame(x0, x1, x2, x3, degenerate_ratio, &frame) ? 1 : -1;
-              if (frame_state < 0) break;   // a degenerate tet holds no vertex
+              if (frame_state == 0) form_frame();
+              if (frame_state < 0) return;   // a degenerate tet holds no vertex
               ++barycentric_tests;
               const Eigen::Vector4d lambda = lambda_of(frame, v.x);
               if (!inside(lambda, tolerance)) continue;
@@ -514,14 +543,41 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
               c.tet_object = o;
               c.tet = t;
               c.barycentric = lambda;
-              penetration(topo, x, t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
+              penetration(topo, *positions_m[o], t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
               w.contacts.push_back(c);
             }
-          } while ((e += 8) < e_end && frame_state >= 0);
+          } while ((e += kBlock) < e_end);
+        };
+        // One flat loop over the box's rows (i, j), advanced like an odometer without branches (nested
+        // loops of 1–3 trips each cost a mispredicted exit per level). A row's cells k0..k1 take
+        // consecutive buckets b0 .. b0 + k1 − k0, hence one contiguous run of the sorted table, unless
+        // row_key + k wraps at 2³² or the bucket index at n within the row; such a row is looked up
+        // cell by cell.
+        const long num_rows = (i1 - i0 + 1) * (j1 - j0 + 1);
+        const std::uint32_t run = static_cast<std::uint32_t>(k1 - k0);
+        tet_cells += num_rows * (k1 - k0 + 1);
+        tet_rows += num_rows;
+        std::int64_t i = i0, j = j0;
+        for (long row = 0; row < num_rows && frame_state >= 0; ++row) {
+          const std::int64_t ri = i, rj = j;
+          const bool wrap_j = j == j1;
+          j = wrap_j ? j0 : j + 1;
+          i += wrap_j;
+          const std::uint32_t h0 = row_key(ri, rj) + static_cast<std::uint32_t>(k0);
+          const std::uint32_t b0 = fast_mod(h0, M, n);
+          if (h0 <= UINT32_MAX - run && b0 + run < static_cast<std::uint32_t>(n)) {
+            sweep(begin_of[b0], begin_of[b0 + run + 1], ri, rj, 0, true);
+            continue;
+          }
+          for (std::int64_t k = k0; k <= k1 && frame_state >= 0; ++k) {
+            const std::uint32_t b = fast_mod(row_key(ri, rj) + static_cast<std::uint32_t>(k), M, n);
+            sweep(begin_of[b], begin_of[b + 1], ri, rj, k, false);
+          }
         }
-        unhide();
+        for (int a = 0; a < 4; ++a) table_qx[own_slot[a]] = own_qx[a];
       }
       w.tet_cells = tet_cells;
+      w.tet_rows = tet_rows;
       w.bucket_vertices = bucket_vertices;
       w.box_hits = box_hits;
       w.barycentric_tests = barycentric_tests;
@@ -546,6 +602,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     std::merge(merged_.begin(), merged_.end(), workers_[k].contacts.begin(), workers_[k].contacts.end(),
                contacts->begin(), contact_order);
     stats_.tet_cells += workers_[k].tet_cells;
+    stats_.tet_rows += workers_[k].tet_rows;
     stats_.bucket_vertices += workers_[k].bucket_vertices;
     stats_.box_hits += workers_[k].box_hits;
     stats_.barycentric_tests += workers_[k].barycentric_tests;

@@ -6,17 +6,23 @@
 // One update (detect()) follows Teschner et al. 2003, §4: every vertex of every object is entered into
 // a 1D table by its grid cell, then every tetrahedron checks the vertices of the cells its bounding
 // box overlaps:
-//  1. vertex hashing — cell (i, j, k) = ⌊x / l⌋ of each vertex, hashed as
-//         H(i, j, k) = [(i p1) xor (j p2) xor (k p3)] mod n,  p1 = 73856093, p2 = 19349663, p3 = 83492791
-//     (§4.2; products in 32-bit unsigned arithmetic, n a prime), the vertices then sorted by bucket
-//     with a counting sort into one flat array (positions and cells packed for the tet pass);
-//  2. tet pass — each tet's inflated bounding box and every cell it overlaps; the vertices of that
-//     cell's bucket are filtered eight at a time (SSE2, float copies) for lying inside the box and
-//     not being a node of the tet, and each survivor that lies in that very cell (hash collisions
-//     dropped by one integer compare of packed cell indices, which also visits a vertex at most once
-//     per tet) and inside the exact box is tested with barycentric coordinates
+//  1. vertex hashing — quantised coordinates q = ⌊(x − x_ref) 2¹⁰ / l⌋ (x_ref the first tet's first
+//     node, 32-bit integers), cell (i, j, k) = q >> 10 = ⌊(x − x_ref) / l⌋, hashed as
+//         H(i, j, k) = [((i p1) xor (j p2)) + k] mod n,  p1 = 73856093, p2 = 19349663
+//     (products and sum in 32-bit unsigned arithmetic, n a prime). §4.2's function xors k p3 in
+//     instead; adding k keeps its spread over (i, j) and makes the cells of one row (i, j, ·)
+//     consecutive buckets. The vertices are then sorted by bucket with a counting sort into one flat
+//     array (records for the barycentric test, 16-bit columns of q for the box filter);
+//  2. tet pass — each tet's box in quantised coordinates (its nodes' q, inflated) and every row of
+//     cells it overlaps: the row's cells k0..k1 are buckets b0 .. b0 + k1 − k0, one contiguous run of
+//     the table (looked up cell by cell where the run wraps). The run's vertices are filtered sixteen
+//     at a time (SSE2, q modulo 2¹⁶) for lying inside the box and not being a node of the tet, and
+//     each survivor that lies in that very row (hash collisions dropped by comparing cell indices,
+//     which also visits a vertex at most once per tet) is tested with barycentric coordinates
 //         (λ1, λ2, λ3)ᵀ = D⁻¹ (p − x0),  D = [x1 − x0, x2 − x0, x3 − x0],  λ0 = 1 − λ1 − λ2 − λ3,
 //     inside iff every λ_k ≥ −tolerance (§4.3); D⁻¹ is formed only for tets that get such a vertex.
+//     The filter only ever keeps more than the barycentric test would: q is monotone in x.
+// Scenes must lie within 2²⁰ cells of x_ref (a tet beyond is a tessera::Error naming it).
 // The tet pass runs on OpenMP threads in equal contiguous ranges of tets; the paper keeps the hashing
 // serial, and here each thread hashes all vertices into its own copy of the table (O(vertices + n),
 // no shared writes, no barrier), the same table for any thread count. Each thread sorts its
@@ -32,6 +38,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -75,10 +82,11 @@ struct SpatialHashStats {
   double wall_s[kPhases] = {};             // as seen by the calling thread
   double max_thread_cpu_s[kPhases] = {};   // the busiest thread's CPU time: the phase's length on idle cores
   double sum_thread_cpu_s[kPhases] = {};
-  long tet_cells = 0;                      // (tet, cell) pairs: buckets looked up
-  long bucket_vertices = 0;                // vertices found in those buckets, each tested against the tet's box
-  long box_hits = 0;                       // of those, inside the (float) box and not a node of the tet
-  long barycentric_tests = 0;              // of those, in the cell visited and inside the exact box
+  long tet_cells = 0;                      // (tet, cell) pairs
+  long tet_rows = 0;                       // (tet, row) pairs: bucket runs swept
+  long bucket_vertices = 0;                // vertices found in those runs, each tested against the tet's box
+  long box_hits = 0;                       // of those, inside the quantised box and not a node of the tet
+  long barycentric_tests = 0;              // of those, in the row (or cell) visited
 };
 
 // One vertex of one object found inside a tet of another (or the same) object.
@@ -100,11 +108,11 @@ bool barycentric_coordinates(const Eigen::Vector3d& x0, const Eigen::Vector3d& x
                              Eigen::Vector4d* lambda);
 
 namespace detail {
-// A vertex as the tet pass's exact test reads it from the table: position, cell (indices modulo 2²¹,
-// packed) and global index (object offset + node). The filter before it reads float columns instead.
+// A vertex as the tet pass's barycentric test reads it from the table: position, cell indices and
+// global index (object offset + node). The box filter before it reads 16-bit columns instead.
 struct HashedVertex {
   double x[3];
-  std::uint64_t cell;
+  std::int32_t cell[3];
   int vertex;
 };
 }  // namespace detail
@@ -133,17 +141,18 @@ class SpatialHash {
  private:
   // One OpenMP thread's share of an update, reused between updates (no allocation once warm).
   struct alignas(64) Worker {
-    long tet_cells = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
-    // The thread's copy of the table. Per global vertex: bucket and packed cell. Per bucket b: its
-    // vertices are [bucket_begin[b], bucket_begin[b + 1]) of the table's vertices, sorted by bucket,
-    // then global index: records for the exact test, float columns for the box filter (padded by
-    // 8 entries, so the filter's eight-wide read at a bucket's start stays inside).
+    long tet_cells = 0, tet_rows = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
+    // The thread's copy of the table. Per global vertex: quantised coordinates (x, y, z, 0; see
+    // spatial_hash.cpp), bucket and place in the table. Per bucket b: its vertices are
+    // [bucket_begin[b], bucket_begin[b + 1]) of the table, sorted by bucket, then global index:
+    // records for the barycentric test, and 16-bit columns of the quantised coordinates for the box
+    // filter (padded by 16 entries, so the filter's sixteen-wide read at a range's start stays inside).
+    std::vector<std::array<std::int32_t, 4>> vertex_q;
     std::vector<std::uint32_t> vertex_bucket;
-    std::vector<std::uint64_t> vertex_cell;
-    std::vector<int> vertex_slot;    // per global vertex: its place in the table
+    std::vector<int> vertex_slot;
     std::vector<int> bucket_begin;
     std::vector<detail::HashedVertex> vertices;
-    std::vector<float> vertex_x, vertex_y, vertex_z;
+    std::vector<std::uint16_t> vertex_qx, vertex_qy, vertex_qz;
     long error_tet = -1;             // first tet (global) this thread could not hash
     std::string error;
     double cpu_s[SpatialHashStats::kPhases] = {};
