@@ -188,8 +188,8 @@ TEST(ViewThreading, RealTimeLoopNeverWaitsForASlowFrame) {
   EXPECT_EQ(sim.view_frame()->frame.depth_m, expected.depth_m);
   EXPECT_EQ(sim.view_hand_over().steps_posted, 2);
 
-  // Frames flowing: each newly visible frame shows a frame tick (even ms) no later than the tick it
-  // became visible at and later than the last; every frame tick either posted a frame or was skipped.
+  // Frames flowing: each newly visible frame shows a frame tick (even ms) before the tick it became
+  // visible at and after the last; every frame tick either posted a frame or was skipped.
   double last_s = 0.0;
   for (int tick = 21; tick < 60; ++tick) {
     sim.command_tool_pose(looking_down(0.024 - 0.00005 * (tick - 20)));
@@ -199,7 +199,7 @@ TEST(ViewThreading, RealTimeLoopNeverWaitsForASlowFrame) {
     if (sim.view_frames() == before) continue;
     EXPECT_EQ(sim.view_frames(), before + 1);
     const double t = sim.view_frame()->time_s;
-    EXPECT_LE(t, tick_s + 1e-12) << "tick " << tick;
+    EXPECT_LT(t, tick_s) << "tick " << tick;  // never at the tick that posted it
     EXPECT_GT(t, last_s) << "tick " << tick;
     EXPECT_NEAR(std::remainder(t, 0.002), 0.0, 1e-12) << "tick " << tick;
     last_s = t;
