@@ -4,10 +4,13 @@
 // integrate it exactly, so the samples sit on it to rounding); with both valves shut the pressure,
 // hence the distension volume V_rest + C P, holds; bad valve and pump commands (NaN, out of range,
 // wrong size) are rejected with a warning and the node goes on stepping with the last good ones.
-// Particles and the speed slice are published at each hand-over with the grid's shape.
+// Particles and the speed slice are published at each hand-over with the grid's shape. The scope's
+// frames, rendered on the view thread in lock-step, arrive at every render tick (5 Hz), stamped with
+// the tick whose state they show, with a CameraInfo of the same stamp and the scene's image size.
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
+#include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/FluidPressure.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -49,6 +52,8 @@ struct Inbox {
   std::vector<std::vector<double>> valves;
   sensor_msgs::PointCloud2 cloud;
   sensor_msgs::Image slice;
+  std::vector<sensor_msgs::Image> frames;   // the scope's images (the rgb of the last only)
+  std::vector<std::int64_t> info_stamps_ns;
   std::vector<std::string> warnings;
 };
 
@@ -69,6 +74,15 @@ void on_cloud(const sensor_msgs::PointCloud2::ConstPtr& m) {
 void on_slice(const sensor_msgs::Image::ConstPtr& m) {
   std::lock_guard<std::mutex> l(inbox.mutex);
   inbox.slice = *m;
+}
+void on_frame(const sensor_msgs::Image::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  if (!inbox.frames.empty()) inbox.frames.back().data.clear();
+  inbox.frames.push_back(*m);
+}
+void on_info(const sensor_msgs::CameraInfo::ConstPtr& m) {
+  std::lock_guard<std::mutex> l(inbox.mutex);
+  inbox.info_stamps_ns.push_back(static_cast<std::int64_t>(m->header.stamp.toNSec()));
 }
 void on_log(const rosgraph_msgs::Log::ConstPtr& m) {
   if (m->name != "/tessera_sim" || m->level != rosgraph_msgs::Log::WARN) return;
@@ -152,7 +166,10 @@ TEST(Hysteroscopy, CavityPressureFollowsTheComplianceModelAndBadCommandsAreRejec
   ros::Subscriber subs[] = {nh.subscribe("tessera/fluid/cavity_pressure", 100, on_pressure),
                             nh.subscribe("tessera/fluid/valves", 100, on_valves),
                             nh.subscribe("tessera/fluid/particles", 10, on_cloud),
-                            nh.subscribe("tessera/fluid/slice", 10, on_slice), nh.subscribe("/rosout", 100, on_log)};
+                            nh.subscribe("tessera/fluid/slice", 10, on_slice),
+                            nh.subscribe("tessera/" + scene.find("tool")->params.text("frame_id") + "/image_raw", 50, on_frame),
+                            nh.subscribe("tessera/" + scene.find("tool")->params.text("frame_id") + "/camera_info", 50, on_info),
+                            nh.subscribe("/rosout", 100, on_log)};
   const ros::WallTime connect_deadline = ros::WallTime::now() + ros::WallDuration(30.0);
   auto connected = [&] {
     for (const auto& s : subs)
@@ -229,6 +246,30 @@ TEST(Hysteroscopy, CavityPressureFollowsTheComplianceModelAndBadCommandsAreRejec
     max_speed = std::max(max_speed, v);
   }
   EXPECT_GT(max_speed, 1e-4f) << "the inflow jet should move the fluid";
+
+  lock.unlock();
+
+  // Scope frames: one per render tick stepped (t = 0.2 .. 1.6 s; the t = 0 frame came before the
+  // subscription), stamped with their tick, each with its CameraInfo, and not blank.
+  constexpr std::int64_t kRenderPeriodNs = 200'000'000;
+  const std::size_t frames = static_cast<std::size_t>((stamps.back() + kFluidPeriodNs) / kRenderPeriodNs);
+  EXPECT_TRUE(wait_for([&] { return inbox.frames.size() >= frames && inbox.info_stamps_ns.size() >= frames; }));
+  lock.lock();
+  ASSERT_EQ(inbox.frames.size(), frames);
+  ASSERT_EQ(inbox.info_stamps_ns.size(), frames);
+  for (std::size_t i = 0; i < frames; ++i) {
+    const sensor_msgs::Image& f = inbox.frames[i];
+    EXPECT_EQ(static_cast<std::int64_t>(f.header.stamp.toNSec()), static_cast<std::int64_t>(i + 1) * kRenderPeriodNs);
+    EXPECT_EQ(inbox.info_stamps_ns[i], static_cast<std::int64_t>(f.header.stamp.toNSec()));
+    EXPECT_EQ(f.header.frame_id, scene.find("tool")->params.text("frame_id"));
+    EXPECT_EQ(f.encoding, "rgb8");
+    EXPECT_EQ(f.width, 320u);
+    EXPECT_EQ(f.height, 240u);
+  }
+  const std::vector<std::uint8_t>& rgb = inbox.frames.back().data;
+  ASSERT_EQ(rgb.size(), 3u * 320u * 240u);
+  const auto [darkest, brightest] = std::minmax_element(rgb.begin(), rgb.end());
+  EXPECT_GT(*brightest - *darkest, 50) << "the last scope frame is blank";
   lock.unlock();
 
   // --- Both valves shut: the pressure (and the distension volume) holds.
