@@ -122,8 +122,7 @@ class GatedFluid final : public fluid::DistensionFluid {
   Eigen::Vector3d velocity_m_s(const Eigen::Vector3d& x) const override { return inner_->velocity_m_s(x); }
   double blood_concentration(const Eigen::Vector3d& x) const override { return inner_->blood_concentration(x); }
   fluid::SliceImage slice(fluid::SliceField f, int axis, int index) const override { return inner_->slice(f, axis, index); }
-  using DistensionFluid::wall_forces_N;
-  Eigen::Matrix3Xd wall_forces_N(const Eigen::Matrix3Xd& x, const Eigen::Matrix3Xi& t) const override { return inner_->wall_forces_N(x, t); }
+  Eigen::VectorXd wall_pressures_Pa(const Eigen::Matrix3Xd& x, const Eigen::Matrix3Xi& t) const override { return inner_->wall_pressures_Pa(x, t); }
 
  private:
   std::unique_ptr<fluid::DistensionFluid> inner_;

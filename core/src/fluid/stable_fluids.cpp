@@ -1178,36 +1178,33 @@ SliceImage StableFluids::slice(SliceField field, int axis, int cell_index) const
   return img;
 }
 
-Eigen::Matrix3Xd StableFluids::wall_forces_N(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const {
+Eigen::VectorXd StableFluids::wall_pressures_Pa(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const {
   const int nv = static_cast<int>(positions_m.cols());
   for (int t = 0; t < triangles.cols(); ++t)
     for (int c = 0; c < 3; ++c)
       require(triangles(c, t) >= 0 && triangles(c, t) < nv, "triangles", "triangle node index out of range", t);
   const Grid& g = model_.grid;
   const double p_cav = state_.hydraulics.cavity_pressure_Pa;
-  Eigen::Matrix3Xd f = Eigen::Matrix3Xd::Zero(3, nv);
+  Eigen::VectorXd p = Eigen::VectorXd::Constant(triangles.cols(), p_cav);
   for (int t = 0; t < triangles.cols(); ++t) {
     const Eigen::Vector3d a = positions_m.col(triangles(0, t)), b = positions_m.col(triangles(1, t)),
                           c = positions_m.col(triangles(2, t));
     const Eigen::Vector3d nA = 0.5 * (b - a).cross(c - a);
     const double area = nA.norm();
-    if (!(area > 0.0)) continue;
+    if (!(area > 0.0)) continue;  // carries no force
     // Hydrostatic pressure at the triangle's centroid, plus the dynamic pressure of the fluid cell
     // half a cell inside the wall.
     const Eigen::Vector3d centre = (a + b + c) / 3.0;
-    double p = p_cav;
-    if (!work_->fluid.empty()) p += model_.density_kg_m3 * model_.gravity_m_s2.dot(centre - work_->centroid_m);
+    if (!work_->fluid.empty()) p[t] += model_.density_kg_m3 * model_.gravity_m_s2.dot(centre - work_->centroid_m);
     const Eigen::Vector3d X = g.to_grid(centre - 0.5 * g.spacing_m * nA / area);
     const int i = static_cast<int>(std::floor(X.x())), j = static_cast<int>(std::floor(X.y())),
               k = static_cast<int>(std::floor(X.z()));
     if (g.contains_cell(i, j, k) && state_.cell[g.index(i, j, k)] == kFluid) {
       const int n = g.index(i, j, k);
-      p += state_.pressure_Pa[n] - p_cav - work_->hydrostatic_Pa[work_->ordinal[n]];
+      p[t] += state_.pressure_Pa[n] - p_cav - work_->hydrostatic_Pa[work_->ordinal[n]];
     }
-    const Eigen::Vector3d F = p * nA / 3.0;
-    for (int q = 0; q < 3; ++q) f.col(triangles(q, t)) += F;
   }
-  return f;
+  return p;
 }
 
 }  // namespace tessera::fluid

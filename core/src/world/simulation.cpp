@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <string>
 
 #include "tessera/common/error.hpp"
 #include "tessera/sim/state_hash.hpp"
@@ -16,6 +17,8 @@ Simulation::Simulation(scene::SceneFile scene, const Registry& registry)
     if (spec.slot == "tissue") {
       tissue_ = registry.build<tissue::DeformableBody>(spec, context);
       context.tissue = tissue_.get();
+      const Eigen::Matrix3Xd& X = tissue_->rest_mesh().positions_m;
+      tissue_rest_radius_m_ = (X.colwise() - X.rowwise().mean()).colwise().norm().maxCoeff();
     } else if (spec.slot == "tool") {
       tool_ = registry.build<ToolSetup>(spec, context);
       context.tool = tool_.get();
@@ -122,7 +125,7 @@ void Simulation::reset() {
     fluid_outputs_.particle_positions_m = fluid_->particle_positions_m();
     fluid_outputs_.particle_blood.setZero(fluid_outputs_.particle_positions_m.cols());
   }
-  if (tissue_) fluid_force_N_.setZero(3, tissue_->positions_m().cols());
+  if (fluid_wall_from_tissue_) fluid_wall_pressure_Pa_.setZero(cavity_.mesh.triangles.cols());
   if (view_) {
     wait_view();  // a frame in flight is dropped: none of the state before reset() is shown after it
     view_pending_.reset();
@@ -313,15 +316,16 @@ void Simulation::hand_over_tissue() {
 
 // Tissue tick k, after the tool, contact and fluid of this tick: post step k with their loads (the
 // contact's linearisation goes with its forces, so the implicit step treats the contact stiffness
-// implicitly and is stable at any k; the fluid's wall pressure stays explicit). Nothing is posted
-// while a skipped real-time step is still in flight.
+// implicitly and is stable at any k; the fluid's wall pressure stays explicit, applied on the wall as
+// the step starts). Nothing is posted while a skipped real-time step is still in flight.
 void Simulation::post_tissue(sim::TimeNs t_ns, double dt_s) {
   if (tissue_thread_ && tissue_thread_->in_flight()) return;
   TissueInputs in;
   const double end_s = sim::ns_to_seconds(t_ns) + dt_s;
   in.dt_s = end_s - tissue_posted_until_s_;  // > dt_s only after skipped real-time ticks
   in.end_time_s = tissue_posted_until_s_ = end_s;
-  in.force_N = contact_result_.node_force_N + fluid_force_N_;
+  in.force_N = contact_result_.node_force_N;
+  in.wall_pressure_Pa = fluid_wall_pressure_Pa_;
   in.contact_nodes = contact_result_.contact_nodes;
   in.stiffness_N_m = contact_result_.node_stiffness_N_m;
   in.damping_N_s_m = contact_result_.node_damping_N_s_m;
@@ -337,16 +341,37 @@ void Simulation::post_tissue(sim::TimeNs t_ns, double dt_s) {
 }
 
 // One tissue step on its inputs, and the contact's local response after it; touches only the body
-// (it runs on the tissue thread when threaded).
+// (it runs on the tissue thread when threaded). The wall pressures load the cavity wall as it is at
+// the start of the step (see the header).
 TissueState Simulation::step_tissue(const TissueInputs& in) {
   Eigen::Matrix3Xd start_m;  // the contact nodes at the start of the step
   if (in.T_world_tool) start_m = tissue_->positions_m()(Eigen::all, in.contact_nodes);
-  tissue_->set_external_forces(in.force_N);
+  Eigen::Matrix3Xd force_N = in.force_N;
+  if (fluid_wall_from_tissue_)
+    force_N(Eigen::all, cavity_.nodes) += fluid::pressure_forces_N(
+        in.wall_pressure_Pa, tissue_->positions_m()(Eigen::all, cavity_.nodes), cavity_.mesh.triangles);
+  tissue_->set_external_forces(force_N);
   tissue_->set_external_stiffness(in.contact_nodes, in.stiffness_N_m, in.damping_N_s_m);
   tissue_->step(in.dt_s);
+  refuse_runaway_step(in);
   TissueState out{in.end_time_s, tissue_->positions_m(), tissue_->velocities_m_s(), {}};
   if (in.T_world_tool) out.contact_response = local_contact_response(in, start_m);
   return out;
+}
+
+// A step that put a node further from the body's centroid than twice the body's rest radius has run
+// away (no tissue stretches that far; the hysteroscopy wall's unstable explicit load reached 1e115 m
+// that way, each step finite): Error naming the node, the step and the bound. The state it left is
+// never handed over (the step's caller gets the Error instead).
+void Simulation::refuse_runaway_step(const TissueInputs& in) const {
+  const Eigen::Matrix3Xd& x = tissue_->positions_m();
+  Eigen::Index node = 0;
+  const double r = (x.colwise() - x.rowwise().mean()).colwise().norm().maxCoeff(&node);
+  if (r <= 2.0 * tissue_rest_radius_m_) return;
+  throw Error("tissue step to t = " + std::to_string(in.end_time_s) + " s (dt " + std::to_string(in.dt_s) +
+                  " s) put a node " + std::to_string(r) + " m from the body's centroid, over twice its rest radius " +
+                  std::to_string(tissue_rest_radius_m_) + " m: the step is unstable and is refused",
+              {scene_.file.string(), 0, "components.tissue", static_cast<long>(node)});
 }
 
 // penalty_contact.hpp (L1) after a step: the (at most kMaxResponseNodes nearest) surface nodes within
@@ -435,7 +460,7 @@ FluidOutputs Simulation::step_fluid(const FluidInputs& in) {
   for (Eigen::Index i = 0; i < out.particle_positions_m.cols(); ++i)
     out.particle_blood[i] = fluid_->blood_concentration(out.particle_positions_m.col(i));
   out.slice = fluid_->slice(fluid::SliceField::kSpeed, 1, fluid_->grid().ny() / 2);
-  if (fluid_wall_from_tissue_) out.wall_force_N = fluid_->wall_forces_N(in.wall_m, cavity_.mesh.triangles);
+  if (fluid_wall_from_tissue_) out.wall_pressure_Pa = fluid_->wall_pressures_Pa(in.wall_m, cavity_.mesh.triangles);
   return out;
 }
 
@@ -443,10 +468,7 @@ FluidOutputs Simulation::step_fluid(const FluidInputs& in) {
 void Simulation::take_fluid_outputs(FluidOutputs out) {
   fluid_outputs_ = std::move(out);
   ++fluid_stats_.steps_taken;
-  if (fluid_wall_from_tissue_) {
-    fluid_force_N_.setZero();
-    fluid_force_N_(Eigen::all, cavity_.nodes) = fluid_outputs_.wall_force_N;
-  }
+  if (fluid_wall_from_tissue_) fluid_wall_pressure_Pa_ = fluid_outputs_.wall_pressure_Pa;
 }
 
 std::uint64_t Simulation::state_hash() const {
@@ -473,7 +495,7 @@ std::uint64_t Simulation::state_hash() const {
     h.add(fluid_outputs_.time_s);
     h.add(fluid_outputs_.hydraulics.cavity_pressure_Pa);
     h.add(fluid_outputs_.particle_positions_m);
-    h.add(fluid_force_N_);
+    h.add(fluid_wall_pressure_Pa_);
   }
   return h.digest();
 }

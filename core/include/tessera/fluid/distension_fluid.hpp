@@ -91,12 +91,20 @@ class DistensionFluid {
   virtual Eigen::Vector3d velocity_m_s(const Eigen::Vector3d& x_m) const = 0;
   virtual double blood_concentration(const Eigen::Vector3d& x_m) const = 0;
   virtual SliceImage slice(SliceField field, int axis, int cell_index) const = 0;
-  // Nodal forces [N] (3×V) of the fluid pressure on a closed wall surface with outward normals
-  // (counter-clockwise seen from outside the cavity): each triangle carries
-  // F = (P_cav + δp) A n̂, split equally over its three nodes, δp the local dynamic and hydrostatic
-  // pressure of the fluid cell next to the triangle (0 where there is none).
-  virtual Eigen::Matrix3Xd wall_forces_N(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const = 0;
+  // The fluid pressure [Pa] on each triangle of a closed wall surface with outward normals
+  // (counter-clockwise seen from outside the cavity): P_cav + δp, δp the local dynamic and
+  // hydrostatic pressure of the fluid cell next to the triangle (0 where there is none).
+  virtual Eigen::VectorXd wall_pressures_Pa(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const = 0;
+  // Nodal forces [N] (3×V) of those pressures on that surface (pressure_forces_N).
+  Eigen::Matrix3Xd wall_forces_N(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const;
   Eigen::Matrix3Xd wall_forces_N(const mesh::TriMesh& surface) const { return wall_forces_N(surface.positions_m, surface.triangles); }
 };
+
+// Nodal forces [N] (3×V) of per-triangle pressures [Pa] on a surface (positions 3×V, triangles 3×T,
+// outward normals): triangle t carries F_t = p_t A_t n̂_t = p_t (b − a) × (c − a) / 2, split equally
+// over its three nodes. The load follows the surface: the area vectors are those of `positions_m`.
+// Error for a triangle node out of range or a pressure count that is not T.
+Eigen::Matrix3Xd pressure_forces_N(const Eigen::VectorXd& pressure_Pa, const Eigen::Matrix3Xd& positions_m,
+                                   const Eigen::Matrix3Xi& triangles);
 
 }  // namespace tessera::fluid

@@ -149,8 +149,7 @@ class StableFluids final : public DistensionFluid {
   Eigen::Vector3d velocity_m_s(const Eigen::Vector3d& x_m) const override;
   double blood_concentration(const Eigen::Vector3d& x_m) const override;
   SliceImage slice(SliceField field, int axis, int cell_index) const override;
-  using DistensionFluid::wall_forces_N;
-  Eigen::Matrix3Xd wall_forces_N(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const override;
+  Eigen::VectorXd wall_pressures_Pa(const Eigen::Matrix3Xd& positions_m, const Eigen::Matrix3Xi& triangles) const override;
 
   // --- for tests, benchmarks and custom set-ups --------------------------------------------------
   const StableFluidsModel& model() const { return model_; }

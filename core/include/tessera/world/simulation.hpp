@@ -12,7 +12,7 @@
 // the same tool commands give bit-identical states (state_hash()).
 //
 // The fluid engine hands over at its ticks (spec §2.3, the Flow Engine's Rendezvous): at fluid tick
-// k the main loop first takes the outputs of step k − 1 (cavity pressure, wall forces, particles,
+// k the main loop first takes the outputs of step k − 1 (cavity pressure, wall pressures, particles,
 // slice), which become what the main loop sees (fluid_outputs()) and the wall load of the tissue,
 // then posts the inputs of step k (commands, scope tip, deformed wall as they are at tick k). So a
 // step's outputs are visible from the end of its step, as with sim::HandOver. set_fluid_threading picks
@@ -25,14 +25,20 @@
 // model ... updated by the main loop"): at tissue tick k the state at the end of step k − 1 (node
 // positions and velocities) becomes what the contact, the fluid wall and the renderer see
 // (tissue_state()); then the tool and the contact update against it, and step k is posted with the
-// contact forces and their linearisation k n nᵀ, c n nᵀ of this tick (and the fluid's wall load). At
+// contact forces and their linearisation k n nᵀ, c n nᵀ of this tick and the fluid's wall pressures. At
 // the haptic ticks between two tissue ticks the contact is re-evaluated at the tool's new pose against
 // that last surface (the penalty against the last surface; the implicit step then takes the
 // linearised response). With the contact's local model (ContactModel::local_model_margin_m) the state
 // also carries the response of the surface nodes near the tool, computed on the tissue thread after
 // the step (collide::LocalContactResponse, penalty_contact.hpp (L1)), and the tool's wrench at every
-// haptic tick is the penalty against the surface that response predicts (L3). Threading picks where
-// step k runs: inline, or on the tissue's own thread
+// haptic tick is the penalty against the surface that response predicts (L3). The wall load follows
+// the wall: a tissue step applies the fluid's pressure per cavity triangle on the area vectors of the
+// body as the step starts, p A n̂ (fluid::pressure_forces_N), not on the older wall the fluid step
+// saw. (Nodal forces on that older wall, a follower load up to a fluid period plus two tissue steps
+// stale, made the hysteroscopy wall oscillate with a sign flip every tissue step and grow, ×1e2 in
+// 0.3 s, once the steps covered 20 ms or more.) A step whose result left the body's own size is
+// refused (Error naming the node and the step), so an unstable step never hands over. Threading
+// picks where step k runs: inline, or on the tissue's own thread
 // (lock-step: bit-identical to inline; real time: a tissue step that is not done never delays a
 // haptic tick, the hand-over is skipped and the next posted step covers the skipped time).
 //
@@ -130,7 +136,8 @@ enum class Threading { kInline, kLockStep, kRealTime };
 struct TissueInputs {
   double dt_s = 0.0;
   double end_time_s = 0.0;                               // tissue time at the end of the step
-  Eigen::Matrix3Xd force_N;                              // contact + fluid wall, per node
+  Eigen::Matrix3Xd force_N;                              // contact, per node
+  Eigen::VectorXd wall_pressure_Pa;                      // fluid, per cavity triangle (cavity_wall: tissue)
   std::vector<int> contact_nodes;                        // the contact's linearisation
   std::vector<Eigen::Matrix3d> stiffness_N_m, damping_N_s_m;
   // With the contact's local model: the tool pose the contact was computed at, and the margin.
@@ -156,7 +163,7 @@ struct FluidOutputs {
   Eigen::Matrix3Xd particle_positions_m;
   Eigen::VectorXd particle_blood;       // blood concentration at each particle
   fluid::SliceImage slice;              // speed [m/s] on the grid's mid-plane normal to y
-  Eigen::Matrix3Xd wall_force_N;        // per cavity-wall node (cavity_wall: tissue only)
+  Eigen::VectorXd wall_pressure_Pa;     // per cavity-wall triangle (cavity_wall: tissue only)
 };
 
 // What the main loop hands the renderer at a view tick: the state the frame shows.
@@ -271,6 +278,7 @@ class Simulation {
   void hand_over_tissue();
   void post_tissue(sim::TimeNs t_ns, double dt_s);
   TissueState step_tissue(const TissueInputs& in);
+  void refuse_runaway_step(const TissueInputs& in) const;
   collide::LocalContactResponse local_contact_response(const TissueInputs& in, const Eigen::Matrix3Xd& start_m);
   void hand_over_view();
   void update_view(sim::TimeNs t_ns);
@@ -292,11 +300,12 @@ class Simulation {
   double fluid_posted_until_s_ = 0.0;    // fluid time at the end of the last posted step
   FluidOutputs fluid_outputs_;
   HandOverStats fluid_stats_;
-  Eigen::Matrix3Xd fluid_force_N_;       // wall pressure forces per tissue node
+  Eigen::VectorXd fluid_wall_pressure_Pa_;  // the wall load: pressure per cavity triangle
   Threading tissue_threading_ = Threading::kInline;
   std::optional<TissueState> tissue_pending_;  // done, handed over at the next tissue tick
   std::unique_ptr<sim::AsyncStep<TissueInputs, TissueState>> tissue_thread_;
   double tissue_posted_until_s_ = 0.0;   // tissue time at the end of the last posted step
+  double tissue_rest_radius_m_ = 0.0;    // largest distance of a rest node from the rest centroid
   TissueState tissue_visible_;
   HandOverStats tissue_stats_;
   std::unique_ptr<render::ScopeView> view_;
