@@ -87,8 +87,8 @@ scene::SceneFile hysteroscopy_scene(const std::string& tissue_type) {
 // fluid at 25 Hz seeing the wall only at the steps handed over) against the scene's own 10 ms steps,
 // inline. The wall load used to be nodal forces on the wall the fluid step saw, a follower load up
 // to 100 ms stale at 30 ms steps: the wall then oscillated with a sign flip every step and grew
-// ×1e2 in 0.3 s (max node speed 35 m/s and a node 0.94 m out at 2.91 s, 14 m at 2.94 s; at 20 ms
-// steps from 3.1 s). Applied on the wall as each step starts, the long steps follow the normal ones.
+// until this test found a node 1.5e44 m out at 2.98 s (the bag's run, 20 and 30 ms steps, ran away
+// the same way). Applied on the wall as each step starts, the long steps follow the normal ones.
 TEST(WallLoad, LongRealTimeTissueStepsFollowTheNormalSteps) {
   constexpr int kTicksPerStep = 3, kTicks = 298;  // the last long step ends at 2.98 s, as the normal one
   Simulation normal(hysteroscopy_scene("corotational_fem"), builtin_registry());
