@@ -9,6 +9,19 @@
 #include "tessera/sim/state_hash.hpp"
 
 namespace tessera::world {
+namespace {
+
+// An engine's step thread for `threading`: none inline, started on first use otherwise (the caller
+// has finished the step in flight).
+template <class In, class Out, class Step>
+void run_on(Threading threading, std::unique_ptr<sim::AsyncStep<In, Out>>* thread, Step step) {
+  if (threading == Threading::kInline)
+    thread->reset();
+  else if (!*thread)
+    *thread = std::make_unique<sim::AsyncStep<In, Out>>(step);
+}
+
+}  // namespace
 
 Simulation::Simulation(scene::SceneFile scene, const Registry& registry)
     : scene_(std::move(scene)) {
@@ -197,12 +210,7 @@ void Simulation::set_fluid_threading(Threading threading) {
   }
   if (fluid_thread_ && fluid_thread_->in_flight()) fluid_pending_ = fluid_thread_->take();
   fluid_threading_ = threading;
-  if (threading == Threading::kInline) {
-    fluid_thread_.reset();
-  } else if (!fluid_thread_) {
-    fluid_thread_ = std::make_unique<sim::AsyncStep<FluidInputs, FluidOutputs>>(
-        [this](const FluidInputs& in) { return step_fluid(in); });
-  }
+  run_on(threading, &fluid_thread_, [this](const FluidInputs& in) { return step_fluid(in); });
 }
 
 void Simulation::set_tissue_threading(Threading threading) {
@@ -212,12 +220,7 @@ void Simulation::set_tissue_threading(Threading threading) {
   }
   wait_tissue();
   tissue_threading_ = threading;
-  if (threading == Threading::kInline) {
-    tissue_thread_.reset();
-  } else if (!tissue_thread_) {
-    tissue_thread_ = std::make_unique<sim::AsyncStep<TissueInputs, TissueState>>(
-        [this](const TissueInputs& in) { return step_tissue(in); });
-  }
+  run_on(threading, &tissue_thread_, [this](const TissueInputs& in) { return step_tissue(in); });
 }
 
 void Simulation::set_view_threading(Threading threading) {
@@ -227,12 +230,7 @@ void Simulation::set_view_threading(Threading threading) {
   }
   wait_view();
   view_threading_ = threading;
-  if (threading == Threading::kInline) {
-    view_thread_.reset();
-  } else if (!view_thread_) {
-    view_thread_ = std::make_unique<sim::AsyncStep<ViewInputs, ViewFrame>>(
-        [this](const ViewInputs& in) { return render_view(in); });
-  }
+  run_on(threading, &view_thread_, [this](const ViewInputs& in) { return render_view(in); });
 }
 
 void Simulation::wait_view() {
