@@ -73,13 +73,18 @@ TEST(JawNode, RestMatchesTheCoreRunAndSurvivesMalformedAndExtremeExcitations) {
   pub.publish(excitation("closers,masseter", 2, {0.5, 0.1}));
   pub.publish(excitation("closers", 1, {std::numeric_limits<double>::quiet_NaN()}));
   pub.publish(excitation("closers", 1, {1.5}));
+  // The node's warning (throttled to one a second) can go out before this node's /rosout connection
+  // to it is up, and would then never be seen: the layout-less message is sent again every 1.2 s
+  // until a warning arrives.
   bool warned = false;
   const ros::WallTime warn_deadline = ros::WallTime::now() + ros::WallDuration(10.0);
+  ros::WallTime resend = ros::WallTime::now() + ros::WallDuration(1.2);
   while (!warned && ros::WallTime::now() < warn_deadline) {
     {
       std::lock_guard<std::mutex> l(inbox.mutex);
       for (const std::string& w : inbox.warnings) warned |= w.find("rejected muscle excitation") != std::string::npos;
     }
+    if (!warned && ros::WallTime::now() > resend) pub.publish(no_layout), resend += ros::WallDuration(1.2);
     ros::WallDuration(0.01).sleep();
   }
   EXPECT_TRUE(warned) << "no warning for the malformed excitations";
