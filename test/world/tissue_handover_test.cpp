@@ -8,6 +8,7 @@
 
 #include "../support/gate.hpp"
 #include "../support/probe_scene.hpp"
+#include "../support/wrapped_body.hpp"
 #include "tessera/collide/penalty_contact.hpp"
 #include "tessera/tissue/factory.hpp"
 #include "tessera/world/simulation.hpp"
@@ -85,34 +86,18 @@ TEST(TissueHandOver, HapticTicksBetweenTissueStepsUseTheLastSurface) {
 // A tissue model whose steps wait until the test opens its gate (a deliberately slow tissue).
 using test::Gate;
 
-class GatedTissue final : public tissue::DeformableBody {
+class GatedTissue final : public test::WrappedBody {
  public:
-  GatedTissue(std::unique_ptr<tissue::DeformableBody> inner, Gate& gate) : inner_(std::move(inner)), gate_(gate) {}
+  GatedTissue(std::unique_ptr<tissue::DeformableBody> inner, Gate& gate) : WrappedBody(std::move(inner)), gate_(gate) {}
   std::string_view model_name() const override { return "gated"; }
-  tissue::StepReport step(double dt_s) override {
-    gate_.pass();
-    steps_dt_s.push_back(dt_s);
-    return inner_->step(dt_s);
-  }
-  void reset() override { inner_->reset(); }
-  const Eigen::Matrix3Xd& positions_m() const override { return inner_->positions_m(); }
-  const Eigen::Matrix3Xd& velocities_m_s() const override { return inner_->velocities_m_s(); }
-  const mesh::TetMesh& rest_mesh() const override { return inner_->rest_mesh(); }
-  void set_external_forces(const Eigen::Matrix3Xd& f) override { inner_->set_external_forces(f); }
-  void set_external_stiffness(const std::vector<int>& n, const std::vector<Eigen::Matrix3d>& k,
-                              const std::vector<Eigen::Matrix3d>& d) override {
-    inner_->set_external_stiffness(n, k, d);
-  }
-  Eigen::MatrixXd static_compliance_m_N(const std::vector<int>& nodes) override { return inner_->static_compliance_m_N(nodes); }
-  const Eigen::Matrix3Xi& surface_triangles() const override { return inner_->surface_triangles(); }
-  const std::vector<int>& surface_nodes() const override { return inner_->surface_nodes(); }
-  double kinetic_energy_J() const override { return inner_->kinetic_energy_J(); }
-  double elastic_energy_J() const override { return inner_->elastic_energy_J(); }
 
   std::vector<double> steps_dt_s;  // written on the tissue thread, read after wait_tissue()
 
  private:
-  std::unique_ptr<tissue::DeformableBody> inner_;
+  void before_step(double dt_s) override {
+    gate_.pass();
+    steps_dt_s.push_back(dt_s);
+  }
   Gate& gate_;
 };
 

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "../support/probe_scene.hpp"
+#include "../support/wrapped_body.hpp"
 #include "tessera/common/error.hpp"
 #include "tessera/tissue/factory.hpp"
 #include "tessera/world/simulation.hpp"
@@ -36,50 +37,23 @@ struct Permits {
 
 // A corotational body whose steps each wait for a permit, so a real-time tissue finishes its steps
 // exactly when the test says (deterministic skipped ticks).
-class PermittedTissue final : public tissue::DeformableBody {
+class PermittedTissue final : public test::WrappedBody {
  public:
   PermittedTissue(std::unique_ptr<tissue::DeformableBody> inner, Permits& permits)
-      : inner_(std::move(inner)), permits_(permits) {}
+      : WrappedBody(std::move(inner)), permits_(permits) {}
   std::string_view model_name() const override { return "permitted"; }
-  tissue::StepReport step(double dt_s) override {
-    permits_.take();
-    return inner_->step(dt_s);
-  }
-  void reset() override { inner_->reset(); }
-  const Eigen::Matrix3Xd& positions_m() const override { return inner_->positions_m(); }
-  const Eigen::Matrix3Xd& velocities_m_s() const override { return inner_->velocities_m_s(); }
-  const mesh::TetMesh& rest_mesh() const override { return inner_->rest_mesh(); }
-  void set_external_forces(const Eigen::Matrix3Xd& f) override { inner_->set_external_forces(f); }
-  void set_external_stiffness(const std::vector<int>& n, const std::vector<Eigen::Matrix3d>& k,
-                              const std::vector<Eigen::Matrix3d>& d) override {
-    inner_->set_external_stiffness(n, k, d);
-  }
-  Eigen::MatrixXd static_compliance_m_N(const std::vector<int>& nodes) override { return inner_->static_compliance_m_N(nodes); }
-  const Eigen::Matrix3Xi& surface_triangles() const override { return inner_->surface_triangles(); }
-  const std::vector<int>& surface_nodes() const override { return inner_->surface_nodes(); }
-  double kinetic_energy_J() const override { return inner_->kinetic_energy_J(); }
-  double elastic_energy_J() const override { return inner_->elastic_energy_J(); }
 
  private:
-  std::unique_ptr<tissue::DeformableBody> inner_;
+  void before_step(double) override { permits_.take(); }
   Permits& permits_;
 };
 
 // The hysteroscopy scene (data/scenes/hysteroscopy.yaml: 3,312-tet wall, fluid domain from the
 // deformed cavity, wall pressures loading the tissue) with its tissue of type `tissue_type`.
 scene::SceneFile hysteroscopy_scene(const std::string& tissue_type) {
-  const std::filesystem::path data(TESSERA_DATA_DIR);
-  std::ifstream in(data / "scenes/hysteroscopy.yaml");
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string scene = text.str();
-  for (const auto& [from, to] : {std::pair<std::string, std::string>{"type: corotational_fem", "type: " + tissue_type},
-                                 {"../meshes/uterus_cavity.msh", (data / "meshes/uterus_cavity.msh").string()}}) {
-    const std::size_t at = scene.find(from);
-    if (at == std::string::npos) throw std::runtime_error("hysteroscopy.yaml has no '" + from + "'");
-    scene.replace(at, from.size(), to);
-  }
-  return scene::load_scene_file(test::write_temp_file("tessera_world_wall_load_test", tissue_type + ".yaml", scene));
+  return scene::load_scene_file(test::shipped_scene_with("hysteroscopy", "uterus_cavity.msh", "tessera_world_wall_load_test",
+                                                         tissue_type + ".yaml", "type: corotational_fem",
+                                                         "type: " + tissue_type));
 }
 
 // The cavity filling to 100 mmHg (outflow shut, P → P_pump with τ = R_in C = 1.2 s), scope at the
