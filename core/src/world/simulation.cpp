@@ -137,8 +137,8 @@ void Simulation::reset() {
     fluid_outputs_.cavity_volume_m3 = fluid_->cavity_volume_m3();
     fluid_outputs_.particle_positions_m = fluid_->particle_positions_m();
     fluid_outputs_.particle_blood.setZero(fluid_outputs_.particle_positions_m.cols());
+    if (fluid_wall_from_tissue_) fluid_outputs_.wall_pressure_Pa.setZero(cavity_.mesh.triangles.cols());
   }
-  if (fluid_wall_from_tissue_) fluid_wall_pressure_Pa_.setZero(cavity_.mesh.triangles.cols());
   if (view_) {
     wait_view();  // a frame in flight is dropped: none of the state before reset() is shown after it
     view_pending_.reset();
@@ -323,7 +323,7 @@ void Simulation::post_tissue(sim::TimeNs t_ns, double dt_s) {
   in.dt_s = end_s - tissue_posted_until_s_;  // > dt_s only after skipped real-time ticks
   in.end_time_s = tissue_posted_until_s_ = end_s;
   in.force_N = contact_result_.node_force_N;
-  in.wall_pressure_Pa = fluid_wall_pressure_Pa_;
+  in.wall_pressure_Pa = fluid_outputs_.wall_pressure_Pa;
   in.contact_nodes = contact_result_.contact_nodes;
   in.stiffness_N_m = contact_result_.node_stiffness_N_m;
   in.damping_N_s_m = contact_result_.node_damping_N_s_m;
@@ -466,7 +466,6 @@ FluidOutputs Simulation::step_fluid(const FluidInputs& in) {
 void Simulation::take_fluid_outputs(FluidOutputs out) {
   fluid_outputs_ = std::move(out);
   ++fluid_stats_.steps_taken;
-  if (fluid_wall_from_tissue_) fluid_wall_pressure_Pa_ = fluid_outputs_.wall_pressure_Pa;
 }
 
 std::uint64_t Simulation::state_hash() const {
@@ -493,7 +492,7 @@ std::uint64_t Simulation::state_hash() const {
     h.add(fluid_outputs_.time_s);
     h.add(fluid_outputs_.hydraulics.cavity_pressure_Pa);
     h.add(fluid_outputs_.particle_positions_m);
-    h.add(fluid_wall_pressure_Pa_);
+    h.add(fluid_outputs_.wall_pressure_Pa);
   }
   return h.digest();
 }

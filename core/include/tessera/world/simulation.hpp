@@ -300,7 +300,6 @@ class Simulation {
   double fluid_posted_until_s_ = 0.0;    // fluid time at the end of the last posted step
   FluidOutputs fluid_outputs_;
   HandOverStats fluid_stats_;
-  Eigen::VectorXd fluid_wall_pressure_Pa_;  // the wall load: pressure per cavity triangle
   Threading tissue_threading_ = Threading::kInline;
   std::optional<TissueState> tissue_pending_;  // done, handed over at the next tissue tick
   std::unique_ptr<sim::AsyncStep<TissueInputs, TissueState>> tissue_thread_;
