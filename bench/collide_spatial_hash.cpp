@@ -163,9 +163,11 @@ Result run(const Built& scene, int threads, double cell_scale, double table_scal
       path_s += st.max_thread_cpu_s[p];
     }
     r.phases.threads = st.threads;
-    r.phases.tet_cells += st.tet_cells;
-    r.phases.tet_rows += st.tet_rows;
+    r.phases.groups += st.groups;
+    r.phases.group_cells += st.group_cells;
+    r.phases.group_rows += st.group_rows;
     r.phases.bucket_vertices += st.bucket_vertices;
+    r.phases.kept_vertices += st.kept_vertices;
     r.phases.box_hits += st.box_hits;
     r.phases.barycentric_tests += st.barycentric_tests;
     r.contacts += static_cast<double>(contacts.size());
@@ -181,9 +183,11 @@ Result run(const Built& scene, int threads, double cell_scale, double table_scal
     r.phases.max_thread_cpu_s[p] /= n;
     r.phases.sum_thread_cpu_s[p] /= n;
   }
-  r.phases.tet_cells = std::lround(r.phases.tet_cells / n);
-  r.phases.tet_rows = std::lround(r.phases.tet_rows / n);
+  r.phases.groups = std::lround(r.phases.groups / n);
+  r.phases.group_cells = std::lround(r.phases.group_cells / n);
+  r.phases.group_rows = std::lround(r.phases.group_rows / n);
   r.phases.bucket_vertices = std::lround(r.phases.bucket_vertices / n);
+  r.phases.kept_vertices = std::lround(r.phases.kept_vertices / n);
   r.phases.box_hits = std::lround(r.phases.box_hits / n);
   r.phases.barycentric_tests = std::lround(r.phases.barycentric_tests / n);
   return r;
@@ -253,11 +257,12 @@ int main(int argc, char** argv) {
       const collide::SpatialHashStats& p = best.phases;
       std::snprintf(line, sizeof line,
                     "%-20s %3d  wall %6.3f %6.3f %6.3f %6.3f %6.3f  busiest-cpu %6.3f %6.3f %6.3f %6.3f %6.3f"
-                    "  cells %7ld  rows %7ld  found %7ld  box %7ld  bary %6ld",
+                    "  groups %5ld  cells %6ld  rows %6ld  found %6ld  kept %6ld  box %6ld  bary %6ld",
                     s.label, p.threads, 1e3 * p.wall_s[0], 1e3 * p.wall_s[1], 1e3 * p.wall_s[2], 1e3 * p.wall_s[3],
                     1e3 * p.wall_s[4], 1e3 * p.max_thread_cpu_s[0], 1e3 * p.max_thread_cpu_s[1],
                     1e3 * p.max_thread_cpu_s[2], 1e3 * p.max_thread_cpu_s[3], 1e3 * p.max_thread_cpu_s[4],
-                    p.tet_cells, p.tet_rows, p.bucket_vertices, p.box_hits, p.barycentric_tests);
+                    p.groups, p.group_cells, p.group_rows, p.bucket_vertices, p.kept_vertices, p.box_hits,
+                    p.barycentric_tests);
       phase_lines.push_back(line);
     }
     std::printf("%-20s uterus %d x %d cells, %d layers; %zu objects\n", "", b.uterus.cells_across,
@@ -266,9 +271,10 @@ int main(int argc, char** argv) {
   std::printf("# cpu_ms: process CPU per update (all threads); path_ms: sum over phases of the busiest thread's CPU\n");
   std::printf("# spdup, sp_path: 1-thread wall_ms / wall_ms and path_ms / path_ms; vs_seed, vs_s_pt: Hz and Hz_path"
               " / the paper's 1-thread R (goal >= 10)\n");
-  std::printf("# phases (ms per update): check, vertex hashing, table, tet pass, merge; cells, rows: (tet, cell) and"
-              " (tet, row) pairs; found: vertices in the rows' bucket runs; box: of those in the quantised box, not the"
-              " tet's nodes; bary: of those in the row visited\n");
+  std::printf("# phases (ms per update): check, vertex hashing, table, tet pass, merge; groups: tet groups passed;"
+              " cells, rows: (group, cell) and (group, row) pairs; found: vertices in the rows' bucket runs; kept: the"
+              " groups' nodes and the other found vertices inside the group's box; box: (tet, kept vertex) pairs"
+              " inside the tet's box, not its nodes; bary: of those, tested\n");
   for (const std::string& l : phase_lines) std::printf("%s\n", l.c_str());
   return 0;
 }

@@ -3,9 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <tuple>
 
 #include "tessera/collide/closest_point.hpp"
 #include "tessera/common/error.hpp"
@@ -72,6 +74,127 @@ TEST(CollisionTopology, BoundaryOfABoxAndBadTets) {
   bad = box.tets;
   bad(3, 9) = bad(0, 9);
   EXPECT_THROW(make_collision_topology(bad, box.num_nodes()), Error);
+}
+
+// Every tet is in exactly one group; a group has at most kMaxGroupNodes distinct nodes and
+// kMaxGroupTets tets, and each tet's mask names exactly its four nodes among the group's. A box
+// meshed as hexes of six Kuhn tets, in the generator's order, groups into its hexes.
+void expect_valid_groups(const CollisionTopology& topo, const std::string& where) {
+  const int num_tets = static_cast<int>(topo.tets.cols());
+  ASSERT_EQ(topo.group_begin.front(), 0) << where;
+  ASSERT_EQ(topo.group_begin.back(), num_tets) << where;
+  ASSERT_EQ(topo.group_tets.size(), static_cast<std::size_t>(num_tets)) << where;
+  std::vector<int> seen(num_tets, 0);
+  for (std::size_t g = 0; g + 1 < topo.group_begin.size(); ++g) {
+    const int nodes = topo.group_node_begin[g + 1] - topo.group_node_begin[g];
+    ASSERT_LE(nodes, CollisionTopology::kMaxGroupNodes) << where;
+    ASSERT_LE(topo.group_begin[g + 1] - topo.group_begin[g], CollisionTopology::kMaxGroupTets) << where;
+    for (int k = topo.group_begin[g]; k < topo.group_begin[g + 1]; ++k) {
+      const int t = topo.group_tets[k];
+      ++seen[t];
+      std::vector<int> named;
+      for (int i = 0; i < nodes; ++i)
+        if (topo.group_tet_mask[k] >> i & 1) named.push_back(topo.group_nodes[topo.group_node_begin[g] + i]);
+      ASSERT_EQ(topo.group_tet_mask[k] >> nodes, 0) << where;
+      std::vector<int> own(topo.tets.col(t).data(), topo.tets.col(t).data() + 4);
+      std::sort(named.begin(), named.end());
+      std::sort(own.begin(), own.end());
+      ASSERT_EQ(named, own) << where << ": tet " << t;
+    }
+  }
+  for (int t = 0; t < num_tets; ++t) ASSERT_EQ(seen[t], 1) << where << ": tet " << t;
+}
+
+TEST(CollisionTopology, TetGroupsAreAHexMeshsHexesInAnyTetOrder) {
+  const mesh::TetMesh box = mesh::make_box({0, 0, 0}, {1, 1, 1}, 3, 2, 2, mesh::HexSplit::kSix);
+  const CollisionTopology topo = make_collision_topology(box.tets, box.num_nodes());
+  expect_valid_groups(topo, "generator's order");
+  ASSERT_EQ(topo.group_begin.size(), 3u * 2 * 2 + 1);
+  for (std::size_t g = 0; g + 1 < topo.group_begin.size(); ++g) {
+    EXPECT_EQ(topo.group_begin[g + 1] - topo.group_begin[g], 6);
+    EXPECT_EQ(topo.group_node_begin[g + 1] - topo.group_node_begin[g], 8);
+  }
+  const mesh::TetMesh uterus = mesh::make_uterus(mesh::UterusSpec{});
+  for (const mesh::TetMesh* m : {&box, &uterus}) {
+    Eigen::Matrix4Xi shuffled = m->tets;
+    std::mt19937 rng(7);
+    for (int t = static_cast<int>(shuffled.cols()) - 1; t > 0; --t)
+      shuffled.col(t).swap(shuffled.col(std::uniform_int_distribution<int>(0, t)(rng)));
+    const CollisionTopology s = make_collision_topology(shuffled, m->num_nodes());
+    expect_valid_groups(s, "shuffled");
+    // Groups stay near a hex's size: more than 3 tets each on average.
+    EXPECT_GT(static_cast<double>(shuffled.cols()) / static_cast<double>(s.group_begin.size() - 1), 3.0);
+  }
+  EXPECT_EQ(make_collision_topology(Eigen::Matrix4Xi(4, 0), 3).group_begin, std::vector<int>{0});
+}
+
+// The same contacts whatever the tets' order: a wall with a polyp, its tets shuffled, gives the
+// unshuffled contacts with the tet indices mapped, and the brute-force list.
+TEST(SpatialHash, ShuffledTetOrderFindsTheSameContacts) {
+  const mesh::UterusSpec spec;
+  const mesh::TetMesh wall = mesh::make_uterus(spec);
+  const mesh::WallPoint at = mesh::UterusProfile(spec).inner_wall(0.6, 1.0);
+  mesh::PolypSpec ps;
+  ps.base_center_m = at.position_m - 0.001 * at.normal;
+  ps.axis = at.normal;
+  const mesh::TetMesh polyp = mesh::make_polyp(ps);
+  std::vector<int> order(wall.num_tets());
+  for (int t = 0; t < wall.num_tets(); ++t) order[t] = t;
+  std::mt19937 rng(11);
+  std::shuffle(order.begin(), order.end(), rng);
+  Eigen::Matrix4Xi shuffled(4, wall.num_tets());
+  for (int t = 0; t < wall.num_tets(); ++t) shuffled.col(t) = wall.tets.col(order[t]);
+  const CollisionTopology tw = make_collision_topology(wall.tets, wall.num_nodes());
+  const CollisionTopology ts = make_collision_topology(shuffled, wall.num_nodes());
+  const CollisionTopology tp = make_collision_topology(polyp.tets, polyp.num_nodes());
+  SpatialHash hash;
+  std::vector<VertexTetContact> ordered, mixed, brute;
+  hash.detect({&tw, &tp}, {&wall.positions_m, &polyp.positions_m}, &ordered);
+  hash.detect({&ts, &tp}, {&wall.positions_m, &polyp.positions_m}, &mixed);
+  SpatialHash::detect_brute_force(SpatialHashModel{}, {&ts, &tp}, {&wall.positions_m, &polyp.positions_m}, &brute);
+  expect_same_contacts(mixed, brute, "shuffled wall");
+  ASSERT_GT(ordered.size(), 5u);
+  ASSERT_EQ(mixed.size(), ordered.size());
+  for (VertexTetContact& c : mixed)
+    if (c.tet_object == 0) c.tet = order[c.tet];
+  auto by_vertex_then_tet = [](const VertexTetContact& a, const VertexTetContact& b) {
+    return std::tie(a.vertex_object, a.vertex, a.tet_object, a.tet) < std::tie(b.vertex_object, b.vertex, b.tet_object, b.tet);
+  };
+  std::sort(mixed.begin(), mixed.end(), by_vertex_then_tet);
+  for (std::size_t i = 0; i < ordered.size(); ++i) {
+    EXPECT_EQ(mixed[i].vertex_object, ordered[i].vertex_object);
+    EXPECT_EQ(mixed[i].vertex, ordered[i].vertex);
+    EXPECT_EQ(mixed[i].tet, ordered[i].tet);
+    EXPECT_NEAR(mixed[i].depth_m, ordered[i].depth_m, 1e-15);
+  }
+}
+
+// Two long thin tets on one node, one along x and one along y: their group's box covers far more than
+// 27 cells a tet, so each is passed alone (stats count two groups), and points inside each are found
+// as by brute force.
+TEST(SpatialHash, SpreadOutGroupIsPassedTetByTet) {
+  Eigen::Matrix4Xi tets(4, 2);
+  tets << 0, 0, 1, 4, 2, 5, 3, 6;
+  Eigen::Matrix3Xd x(3, 7);
+  x << 0, 1.0, 1.0, 1.0, 0, 0.01, 0,  //
+      0, 0, 0.01, 0, 1.0, 1.0, 1.0,   //
+      0, 0, 0, 0.01, 0, 0, 0.01;
+  const CollisionTopology topo = make_collision_topology(tets, 7);
+  ASSERT_EQ(topo.group_begin.size(), 2u);   // one group of both tets
+  Eigen::Matrix3Xd p(3, 3);
+  p << 0.5, 0.002, 0.3,  //
+      0.002, 0.5, 0.3,   //
+      0.001, 0.001, 0.3;
+  const CollisionTopology points = make_collision_topology(Eigen::Matrix4Xi(4, 0), 3);
+  SpatialHashModel model;
+  model.cell_size_m = 0.01;
+  SpatialHash hash(model);
+  std::vector<VertexTetContact> c, brute;
+  hash.detect({&topo, &points}, {&x, &p}, &c);
+  SpatialHash::detect_brute_force(model, {&topo, &points}, {&x, &p}, &brute);
+  ASSERT_EQ(brute.size(), 2u);
+  expect_same_contacts(c, brute, "spread-out group");
+  EXPECT_EQ(hash.last_stats().groups, 2);
 }
 
 TEST(SpatialHash, NonFinitePositionIsAnErrorNamingTheNode) {

@@ -33,11 +33,16 @@ constexpr std::int64_t kMaxQuantum = std::int64_t{1} << 30;
 constexpr double kClampQuantum = static_cast<double>(kMaxQuantum + (1 << kQuantumBits));
 // Table entries the box filter takes at a time: two vectors of eight 16-bit lanes.
 constexpr int kBlock = 16;
+// Tet groups a thread takes at a time in the tet pass.
+constexpr int kGroupsPerChunk = 32;
 
-// D⁻¹ (row-major) and x0 of a tet's barycentric test.
+// A tet's barycentric test without a division: x0, |det D| and the rows c_k of |det D| D⁻¹, the
+// cofactors (e2 × e3, e3 × e1, e1 × e2) of the edges e_k = x_k − x0, negated where det D < 0. Then
+// μ = |det D| λ: μ_k = c_k · (p − x0) (k = 1..3), μ0 = |det D| − μ1 − μ2 − μ3.
 struct TetFrame {
-  double D_inv[9];
+  double c[9];
   double x0[3];
+  double det;
 };
 
 double thread_cpu_s() {
@@ -46,42 +51,47 @@ double thread_cpu_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// D⁻¹ and x0 of the barycentric test; false for a degenerate tet: |det D| < ratio · (longest edge)³
-// or a non-finite inverse. D⁻¹'s rows are the cofactors (e2 × e3, e3 × e1, e1 × e2) / det D of the
-// edges e_k = x_k − x0: Eigen's own 3 × 3 formula, written out so that it stays inline in the tet pass
-// (Eigen's inverse with determinant was a call, 19 % of the pass).
+// The frame; false if det D is zero or not finite.
 bool tet_frame(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
-               const Eigen::Vector3d& x3, double degenerate_volume_ratio, TetFrame* t) {
+               const Eigen::Vector3d& x3, TetFrame* t) {
   const Eigen::Vector3d e1 = x1 - x0, e2 = x2 - x0, e3 = x3 - x0;
-  const Eigen::Vector3d c1 = e2.cross(e3), c2 = e3.cross(e1), c3 = e1.cross(e2);
-  const double det = e1.dot(c1);
-  const double longest2 = std::max(std::max(std::max(e1.squaredNorm(), e2.squaredNorm()), std::max(e3.squaredNorm(), (x2 - x1).squaredNorm())),
-                                   std::max((x3 - x1).squaredNorm(), (x3 - x2).squaredNorm()));
-  if (!std::isfinite(det) || det == 0.0 || !(longest2 > 0.0) ||
-      std::abs(det) < degenerate_volume_ratio * longest2 * std::sqrt(longest2))
-    return false;
-  const double inv_det = 1.0 / det;
+  Eigen::Vector3d c1 = e2.cross(e3), c2 = e3.cross(e1), c3 = e1.cross(e2);
+  double det = e1.dot(c1);
+  if (!std::isfinite(det) || det == 0.0) return false;
+  if (det < 0) det = -det, c1 = -c1, c2 = -c2, c3 = -c3;
   for (int a = 0; a < 3; ++a) {
-    t->D_inv[a] = c1[a] * inv_det;
-    t->D_inv[3 + a] = c2[a] * inv_det;
-    t->D_inv[6 + a] = c3[a] * inv_det;
+    t->c[a] = c1[a];
+    t->c[3 + a] = c2[a];
+    t->c[6 + a] = c3[a];
     t->x0[a] = x0[a];
   }
-  double sum = 0.0;
-  for (const double d : t->D_inv) sum += d;
-  return std::isfinite(sum);
+  t->det = det;
+  return true;
 }
 
-// λ0..λ3 of p; the one evaluation both the hashed and the brute-force detector use.
-Eigen::Vector4d lambda_of(const TetFrame& t, const double* p) {
+// A tet with a frame is degenerate if |det D| < ratio · (longest edge)³ (tested squared, no root) or
+// an edge is zero or not finite. Decided only for a vertex the frame puts inside: a degenerate tet
+// holds no vertex, so rejecting the others never depends on it.
+bool degenerate(const TetFrame& t, const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
+                const Eigen::Vector3d& x3, double degenerate_volume_ratio) {
+  const double longest2 = std::max(std::max(std::max((x1 - x0).squaredNorm(), (x2 - x0).squaredNorm()),
+                                            std::max((x3 - x0).squaredNorm(), (x2 - x1).squaredNorm())),
+                                   std::max((x3 - x1).squaredNorm(), (x3 - x2).squaredNorm()));
+  return !(longest2 > 0.0) || !std::isfinite(longest2) ||
+         t.det * t.det < degenerate_volume_ratio * degenerate_volume_ratio * longest2 * longest2 * longest2;
+}
+
+// μ = |det D| λ of p; the one evaluation both the hashed and the brute-force detector use.
+Eigen::Vector4d scaled_lambda(const TetFrame& t, const double* p) {
   const double d0 = p[0] - t.x0[0], d1 = p[1] - t.x0[1], d2 = p[2] - t.x0[2];
-  const double l1 = t.D_inv[0] * d0 + t.D_inv[1] * d1 + t.D_inv[2] * d2;
-  const double l2 = t.D_inv[3] * d0 + t.D_inv[4] * d1 + t.D_inv[5] * d2;
-  const double l3 = t.D_inv[6] * d0 + t.D_inv[7] * d1 + t.D_inv[8] * d2;
-  return {1.0 - l1 - l2 - l3, l1, l2, l3};
+  const double m1 = t.c[0] * d0 + t.c[1] * d1 + t.c[2] * d2;
+  const double m2 = t.c[3] * d0 + t.c[4] * d1 + t.c[5] * d2;
+  const double m3 = t.c[6] * d0 + t.c[7] * d1 + t.c[8] * d2;
+  return {t.det - m1 - m2 - m3, m1, m2, m3};
 }
 
-bool inside(const Eigen::Vector4d& lambda, double tolerance) { return lambda.minCoeff() >= -tolerance; }
+// Inside iff every λ_k ≥ −tolerance, i.e. μ_k ≥ −tolerance |det D|.
+bool inside(const Eigen::Vector4d& mu, const TetFrame& t, double tolerance) { return mu.minCoeff() >= -tolerance * t.det; }
 
 // ⌊v⌋ for |v| < 2⁶³ without a libm call (the x86-64 baseline has no SSE4.1 rounding instruction).
 std::int64_t floor_to_int(double v) {
@@ -181,6 +191,12 @@ void check_inputs(const std::vector<const CollisionTopology*>& objects,
   for (std::size_t o = 0; o < objects.size(); ++o) {
     const std::string field = "collision object " + std::to_string(o);
     if (!objects[o] || !positions_m[o]) throw Error("missing topology or positions", {"", 0, field, -1});
+    const CollisionTopology& topo = *objects[o];
+    if (topo.group_begin.empty() || topo.group_begin.back() != topo.tets.cols() ||
+        topo.group_node_begin.size() != topo.group_begin.size() ||
+        static_cast<Eigen::Index>(topo.group_tets.size()) != topo.tets.cols() ||
+        topo.group_tet_mask.size() != topo.group_tets.size())
+      throw Error("topology's tet groups do not match its tets (build it with make_collision_topology)", {"", 0, field, -1});
     const Eigen::Matrix3Xd& x = *positions_m[o];
     if (x.cols() != objects[o]->num_nodes)
       throw Error("has " + std::to_string(x.cols()) + " positions for " + std::to_string(objects[o]->num_nodes) +
@@ -206,6 +222,71 @@ int next_prime(int n) {
   }
 }
 
+namespace {
+
+// The tet groups of CollisionTopology, greedily: the lowest tet not yet grouped starts a group, which
+// then takes, while it has fewer than kMaxGroupTets tets, the ungrouped tet on its nodes that adds the
+// fewest nodes (the lowest such), as long as the nodes stay at most kMaxGroupNodes. On a hex mesh split
+// into tets a group is a hex's tets; the mesh's tet order does not matter.
+void form_groups(CollisionTopology* topo) {
+  const Eigen::Matrix4Xi& tets = topo->tets;
+  const int num_tets = static_cast<int>(tets.cols());
+  std::vector<int> node_tets_begin(topo->num_nodes + 1, 0), node_tets(4 * static_cast<std::size_t>(num_tets));
+  for (int t = 0; t < num_tets; ++t)
+    for (int a = 0; a < 4; ++a) ++node_tets_begin[tets(a, t) + 1];
+  for (int i = 0; i < topo->num_nodes; ++i) node_tets_begin[i + 1] += node_tets_begin[i];
+  std::vector<int> fill(node_tets_begin.begin(), node_tets_begin.end() - 1);
+  for (int t = 0; t < num_tets; ++t)
+    for (int a = 0; a < 4; ++a) node_tets[fill[tets(a, t)]++] = t;
+  std::vector<char> grouped(num_tets, 0);
+  std::vector<int> nodes, members;
+  auto place = [&](int node) { return static_cast<int>(std::find(nodes.begin(), nodes.end(), node) - nodes.begin()); };
+  auto added = [&](int t) {
+    int count = 0;
+    for (int a = 0; a < 4; ++a) count += place(tets(a, t)) == static_cast<int>(nodes.size());
+    return count;
+  };
+  topo->group_begin.assign(1, 0);
+  topo->group_node_begin.assign(1, 0);
+  topo->group_tets.clear();
+  topo->group_nodes.clear();
+  topo->group_tet_mask.clear();
+  for (int seed = 0; seed < num_tets; ++seed) {
+    if (grouped[seed]) continue;
+    nodes.clear();
+    members.clear();
+    for (int t = seed; t >= 0;) {
+      for (int a = 0; a < 4; ++a)
+        if (place(tets(a, t)) == static_cast<int>(nodes.size())) nodes.push_back(tets(a, t));
+      members.push_back(t);
+      grouped[t] = 1;
+      if (static_cast<int>(members.size()) == CollisionTopology::kMaxGroupTets) break;
+      int best = -1, best_added = 5;
+      for (std::size_t i = 0; i < nodes.size(); ++i)
+        for (int k = node_tets_begin[nodes[i]]; k < node_tets_begin[nodes[i] + 1]; ++k) {
+          const int u = node_tets[k];
+          if (grouped[u]) continue;
+          const int more = added(u);
+          if (static_cast<int>(nodes.size()) + more <= CollisionTopology::kMaxGroupNodes &&
+              (more < best_added || (more == best_added && u < best)))
+            best = u, best_added = more;
+        }
+      t = best;
+    }
+    for (const int t : members) {
+      std::uint16_t mask = 0;
+      for (int a = 0; a < 4; ++a) mask = static_cast<std::uint16_t>(mask | (1u << place(tets(a, t))));
+      topo->group_tets.push_back(t);
+      topo->group_tet_mask.push_back(mask);
+    }
+    topo->group_nodes.insert(topo->group_nodes.end(), nodes.begin(), nodes.end());
+    topo->group_begin.push_back(static_cast<int>(topo->group_tets.size()));
+    topo->group_node_begin.push_back(static_cast<int>(topo->group_nodes.size()));
+  }
+}
+
+}  // namespace
+
 CollisionTopology make_collision_topology(const Eigen::Matrix4Xi& tets, int num_nodes, bool self_collision) {
   if (num_nodes < 0) throw Error("negative node count", {"", 0, "num_nodes", -1});
   for (int t = 0; t < tets.cols(); ++t)
@@ -221,6 +302,7 @@ CollisionTopology make_collision_topology(const Eigen::Matrix4Xi& tets, int num_
   topo.num_nodes = num_nodes;
   topo.tets = tets;
   topo.self_collision = self_collision;
+  form_groups(&topo);
   mesh::TetMesh m;
   m.tets = tets;
   const std::vector<mesh::OrientedFace> faces = mesh::sorted_faces(m);
@@ -259,8 +341,8 @@ bool barycentric_coordinates(const Eigen::Vector3d& x0, const Eigen::Vector3d& x
                              const Eigen::Vector3d& x3, const Eigen::Vector3d& p, double degenerate_volume_ratio,
                              Eigen::Vector4d* lambda) {
   TetFrame t;
-  if (!tet_frame(x0, x1, x2, x3, degenerate_volume_ratio, &t)) return false;
-  *lambda = lambda_of(t, p.data());
+  if (!tet_frame(x0, x1, x2, x3, &t) || degenerate(t, x0, x1, x2, x3, degenerate_volume_ratio)) return false;
+  *lambda = scaled_lambda(t, p.data()) / t.det;
   return true;
 }
 
@@ -283,12 +365,15 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
   contacts->clear();
   const int num_objects = static_cast<int>(objects.size());
   object_tet_offset_.assign(num_objects + 1, 0);
+  object_group_offset_.assign(num_objects + 1, 0);
   object_vertex_offset_.assign(num_objects + 1, 0);
   for (int o = 0; o < num_objects; ++o) {
     object_tet_offset_[o + 1] = object_tet_offset_[o] + static_cast<int>(objects[o]->tets.cols());
+    object_group_offset_[o + 1] = object_group_offset_[o] + static_cast<int>(objects[o]->group_begin.size()) - 1;
     object_vertex_offset_[o + 1] = object_vertex_offset_[o] + objects[o]->num_nodes;
   }
   const long num_tets = object_tet_offset_.back(), num_vertices = object_vertex_offset_.back();
+  const long num_groups = object_group_offset_.back();
   if (cell_size_m_ == 0.0) {
     cell_size_m_ = model_.cell_size_m;
     if (cell_size_m_ == 0.0) {
@@ -353,10 +438,10 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     // scene), where the copy costs every thread 0.08 ms and no barrier.
     w.vertex_bucket.resize(num_vertices);
     w.vertex_q.resize(num_vertices);
+    w.vertex_slot.resize(num_vertices);
     w.vertices.resize(num_vertices);
     for (std::vector<std::uint16_t>* column : {&w.vertex_qx, &w.vertex_qy, &w.vertex_qz})
       column->resize(num_vertices + kBlock, 0);
-    w.vertex_slot.resize(num_vertices);
     w.bucket_begin.resize(n + 1);
 
     // Phase 1, vertex hashing: quantised coordinates q = ⌊(x − origin) s⌋, s = 2¹⁰ / l, clamped to
@@ -406,145 +491,153 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     end_phase(2);
     if (tid == 0) wall_mark[1] = omp_get_wtime();
 
-    // Phase 3, tet pass: this thread's contiguous range of global tets.
+    // Phase 3, tet pass over the objects' tet groups (CollisionTopology). A group sweeps the rows of
+    // its box once: its own nodes are placed first in the group's columns, and the sweep adds the
+    // other vertices inside that box; each tet of the group then filters only those columns.
     w.contacts.clear();
     w.error_tet = -1;
-    w.tet_cells = w.tet_rows = w.bucket_vertices = w.box_hits = w.barycentric_tests = 0;
+    w.groups = w.group_cells = w.group_rows = w.bucket_vertices = w.kept_vertices = w.box_hits = w.barycentric_tests = 0;
+    w.vertex_group.assign(num_vertices, -1);
     {
-      const long t_begin = num_tets * tid / nt, t_end = num_tets * (tid + 1) / nt;
-      long tet_cells = 0, tet_rows = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
+      long groups = 0, group_cells = 0, group_rows = 0, bucket_vertices = 0, kept_vertices = 0, box_hits = 0,
+           barycentric_tests = 0;
       const detail::HashedVertex* table = w.vertices.data();
       const __m128i* vertex_q = reinterpret_cast<const __m128i*>(w.vertex_q.data());
       std::uint16_t* table_qx = w.vertex_qx.data();
       const std::uint16_t *table_qy = w.vertex_qy.data(), *table_qz = w.vertex_qz.data();
       const int* begin_of = w.bucket_begin.data();
-      int o = object_of(object_tet_offset_, t_begin);
-      for (long g = t_begin; g < t_end; ++g) {
-        while (g >= object_tet_offset_[o + 1]) ++o;
-        const CollisionTopology& topo = *objects[o];
-        const int t = static_cast<int>(g - object_tet_offset_[o]);
-        const int vo = object_vertex_offset_[o];
-        const int own0 = vo + topo.tets(0, t), own1 = vo + topo.tets(1, t), own2 = vo + topo.tets(2, t),
-                  own3 = vo + topo.tets(3, t);
-        // The box, in quantised coordinates: the nodes' (q is monotone in x, so every point of the
-        // nodes' box maps into it), inflated by Δ quanta so that it holds every point the λ ≥ −tol test
-        // accepts — within 4 tol (box extent) of the nodes' box, plus a rounding allowance of 1e-6 of
-        // the extent, plus one quantum for the rounding of q.
-        __m128i q_min, q_max;
-        {
-          const __m128i a = vertex_q[own0], b = vertex_q[own1], c = vertex_q[own2], d = vertex_q[own3];
-          q_min = min_epi32(min_epi32(a, b), min_epi32(c, d));
-          q_max = max_epi32(max_epi32(a, b), max_epi32(c, d));
+      const int* vertex_slot = w.vertex_slot.data();
+      int* vertex_group = w.vertex_group.data();
+      // A group keeps every vertex at most once; the columns are padded for the filter's sixteen-wide read.
+      w.group_slot.resize(num_vertices + kBlock);
+      for (std::vector<std::uint16_t>* column : {&w.group_qx, &w.group_qy, &w.group_qz}) column->resize(num_vertices + kBlock, 0);
+      int* kept_slot = w.group_slot.data();
+      std::uint16_t *kept_qx = w.group_qx.data(), *kept_qy = w.group_qy.data(), *kept_qz = w.group_qz.data();
+      // Lanes of the sixteen entries e .. e + 15 of the columns (qx, qy, qz) inside the box (lo, width)
+      // (bit i: entry e + i). Per axis, d = q − lo modulo 2¹⁶, then d − width saturated at 0 is zero
+      // iff d ≤ width: a vertex inside the box has 0 ≤ q − lo ≤ width < 2¹⁶, so it always passes.
+      struct Box16 {
+        __m128i lo[3], width[3];
+      };
+      auto box16 = [](const std::int64_t* q_lo, const std::int64_t* q_hi) {
+        Box16 b;
+        for (int a = 0; a < 3; ++a) {
+          b.lo[a] = _mm_set1_epi16(static_cast<short>(static_cast<std::uint16_t>(q_lo[a])));
+          b.width[a] = _mm_set1_epi16(static_cast<short>(std::min<std::int64_t>(q_hi[a] - q_lo[a], 0xFFFF)));
         }
-        const __m128i q_ext = _mm_sub_epi32(q_max, q_min);
+        return b;
+      };
+      auto inside16 = [](const Box16& b, const std::uint16_t* qx, const std::uint16_t* qy, const std::uint16_t* qz,
+                         int e) __attribute__((always_inline)) {
+        auto outside8 = [&](int f) {
+          const __m128i dx = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(qx + f)), b.lo[0]);
+          const __m128i dy = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(qy + f)), b.lo[1]);
+          const __m128i dz = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(qz + f)), b.lo[2]);
+          return _mm_or_si128(_mm_or_si128(_mm_subs_epu16(dx, b.width[0]), _mm_subs_epu16(dy, b.width[1])),
+                              _mm_subs_epu16(dz, b.width[2]));
+        };
+        const __m128i zero = _mm_setzero_si128();
+        return _mm_movemask_epi8(_mm_packs_epi16(_mm_cmpeq_epi16(outside8(e), zero), _mm_cmpeq_epi16(outside8(e + 8), zero)));
+      };
+      auto lane = [](__m128i v, int a) {
+        return static_cast<std::int64_t>(_mm_cvtsi128_si32(a == 0 ? v : a == 1 ? _mm_shuffle_epi32(v, _MM_SHUFFLE(3, 2, 1, 1))
+                                                                           : _mm_shuffle_epi32(v, _MM_SHUFFLE(3, 2, 1, 2))));
+      };
+      // One group of object o: tets group_tets[0 .. count) on the distinct nodes nodes[0 .. num_nodes)
+      // (object-local), tet m's own nodes the bits of own_mask[m]; `stamp` names it in vertex_group.
+      // False if its union box is out of range or covers more cells than 27 per tet (tets far apart:
+      // the caller then passes its tets one at a time); a single tet out of range or over
+      // kMaxCellsPerTet records this thread's error.
+      auto pass_group = [&](int o, const int* group_tets, int count, const int* nodes, int num_nodes,
+                            const std::uint16_t* own_mask, int stamp) -> bool {
+        const CollisionTopology& topo = *objects[o];
+        const int vo = object_vertex_offset_[o];
+        __m128i u_min = vertex_q[vo + nodes[0]], u_max = u_min;
+        for (int i = 1; i < num_nodes; ++i) {
+          const __m128i q = vertex_q[vo + nodes[i]];
+          u_min = min_epi32(u_min, q), u_max = max_epi32(u_max, q);
+        }
+        // The boxes, in quantised coordinates: the nodes' (q is monotone in x, so every point of the
+        // nodes' box maps into it), inflated by Δ quanta so that each holds every point the λ ≥ −tol
+        // test accepts — within 4 tol (box extent) of the nodes' box, plus a rounding allowance of
+        // 1e-6 of the extent, plus one quantum for the rounding of q. The union's extent bounds each
+        // tet's, so one Δ serves the group.
+        const __m128i q_ext = _mm_sub_epi32(u_max, u_min);
         const __m128i q_ext2 = max_epi32(q_ext, _mm_shuffle_epi32(q_ext, _MM_SHUFFLE(3, 0, 2, 1)));
         const std::int64_t extent = _mm_cvtsi128_si32(max_epi32(q_ext2, _mm_shuffle_epi32(q_ext, _MM_SHUFFLE(3, 1, 0, 2))));
         const std::int64_t inflate =
             extent < small_extent ? 2 : 2 + static_cast<std::int64_t>(margin_scale * static_cast<double>(extent + 2));
         std::int64_t q_lo[3], q_hi[3];
-        q_lo[0] = _mm_cvtsi128_si32(q_min) - inflate;
-        q_lo[1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_min, _MM_SHUFFLE(3, 2, 1, 1))) - inflate;
-        q_lo[2] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_min, _MM_SHUFFLE(3, 2, 1, 2))) - inflate;
-        q_hi[0] = _mm_cvtsi128_si32(q_max) + inflate;
-        q_hi[1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_max, _MM_SHUFFLE(3, 2, 1, 1))) + inflate;
-        q_hi[2] = _mm_cvtsi128_si32(_mm_shuffle_epi32(q_max, _MM_SHUFFLE(3, 2, 1, 2))) + inflate;
+        for (int a = 0; a < 3; ++a) q_lo[a] = lane(u_min, a) - inflate, q_hi[a] = lane(u_max, a) + inflate;
         TetFrame frame;
-        int frame_state = 0;   // 0: not formed yet, 1: valid, −1: degenerate
+        int frame_state = 0;   // 0: not formed yet, 1: formed, 2: formed and not degenerate, −1: degenerate
+        int t = group_tets[0];   // the tet whose frame is formed
+        const Eigen::Matrix3Xd& x = *positions_m[o];
         auto form_frame = [&] {
-          const Eigen::Matrix3Xd& x = *positions_m[o];
-          frame_state = tet_frame(x.col(own0 - vo), x.col(own1 - vo), x.col(own2 - vo), x.col(own3 - vo), degenerate_ratio, &frame)
-                            ? 1 : -1;
+          frame_state = tet_frame(x.col(topo.tets(0, t)), x.col(topo.tets(1, t)), x.col(topo.tets(2, t)),
+                                  x.col(topo.tets(3, t)), &frame) ? 1 : -1;
         };
-        if (std::min(std::min(q_lo[0], q_lo[1]), q_lo[2]) < -kMaxQuantum ||
-            std::max(std::max(q_hi[0], q_hi[1]), q_hi[2]) > kMaxQuantum) {
-          form_frame();
-          if (frame_state < 0) continue;   // a degenerate tet never holds a vertex
-          w.error_tet = g;
-          w.error = "tet lies more than 2^20 hash cells of " + std::to_string(cell_size_m_) +
-                    " m from the first tet's first node";
-          break;
-        }
+        auto check_degenerate = [&] {
+          frame_state = degenerate(frame, x.col(topo.tets(0, t)), x.col(topo.tets(1, t)), x.col(topo.tets(2, t)),
+                                   x.col(topo.tets(3, t)), degenerate_ratio) ? -1 : 2;
+        };
+        const bool out_of_range = std::min(std::min(q_lo[0], q_lo[1]), q_lo[2]) < -kMaxQuantum ||
+                                  std::max(std::max(q_hi[0], q_hi[1]), q_hi[2]) > kMaxQuantum;
         const std::int64_t i0 = q_lo[0] >> kQuantumBits, i1 = q_hi[0] >> kQuantumBits;
         const std::int64_t j0 = q_lo[1] >> kQuantumBits, j1 = q_hi[1] >> kQuantumBits;
         const std::int64_t k0 = q_lo[2] >> kQuantumBits, k1 = q_hi[2] >> kQuantumBits;
-        if ((i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1) > kMaxCellsPerTet) {
+        const std::int64_t cells = out_of_range ? 0 : (i1 - i0 + 1) * (j1 - j0 + 1) * (k1 - k0 + 1);
+        if (count > 1 && (out_of_range || cells > 27 * count)) return false;
+        if (out_of_range || cells > kMaxCellsPerTet) {
           form_frame();
-          if (frame_state < 0) continue;
+          if (frame_state > 0) check_degenerate();
+          if (frame_state < 0) return true;   // a degenerate tet never holds a vertex
+          const long g = object_tet_offset_[o] + t;
+          if (w.error_tet >= 0 && w.error_tet < g) return true;
           w.error_tet = g;
-          w.error = "tet covers more than " + std::to_string(kMaxCellsPerTet) + " hash cells of " +
-                    std::to_string(cell_size_m_) + " m";
-          break;
+          w.error = out_of_range ? "tet lies more than 2^20 hash cells of " + std::to_string(cell_size_m_) +
+                                       " m from the first tet's first node"
+                                 : "tet covers more than " + std::to_string(kMaxCellsPerTet) + " hash cells of " +
+                                       std::to_string(cell_size_m_) + " m";
+          return true;
         }
-        // The filter's operands, broadcast to the eight 16-bit lanes: the box's low corner modulo 2¹⁶
-        // and its width, or 0xFFFF (every vertex passes that axis) for a box 2¹⁶ − 1 quanta or wider.
-        std::uint16_t lo16[3], width16[3];
-        for (int a = 0; a < 3; ++a) {
-          lo16[a] = static_cast<std::uint16_t>(q_lo[a]);
-          width16[a] = static_cast<std::uint16_t>(std::min<std::int64_t>(q_hi[a] - q_lo[a], 0xFFFF));
-        }
-        // The tet's own nodes are hidden from the filter for the tet's duration: their x quantum in
-        // this thread's copy of the table is the box's low corner − 1, 0xFFFF quanta past its width.
-        // Four stores and four restores per tet, where letting the four through cost 60 % more time
-        // (myoma scene); a survivor is still checked against the four nodes, for boxes of width 0xFFFF.
-        const int own_slot[4] = {w.vertex_slot[own0], w.vertex_slot[own1], w.vertex_slot[own2], w.vertex_slot[own3]};
-        const std::uint16_t own_qx[4] = {table_qx[own_slot[0]], table_qx[own_slot[1]], table_qx[own_slot[2]],
-                                         table_qx[own_slot[3]]};
-        const std::uint16_t hidden = static_cast<std::uint16_t>(lo16[0] - 1);
-        table_qx[own_slot[0]] = hidden, table_qx[own_slot[1]] = hidden;
-        table_qx[own_slot[2]] = hidden, table_qx[own_slot[3]] = hidden;
-        const __m128i flo_x = _mm_set1_epi16(static_cast<short>(lo16[0])), fw_x = _mm_set1_epi16(static_cast<short>(width16[0]));
-        const __m128i flo_y = _mm_set1_epi16(static_cast<short>(lo16[1])), fw_y = _mm_set1_epi16(static_cast<short>(width16[1]));
-        const __m128i flo_z = _mm_set1_epi16(static_cast<short>(lo16[2])), fw_z = _mm_set1_epi16(static_cast<short>(width16[2]));
-        // With self-collision off, no vertex of the tet's object is tested.
+        // The group's columns: its nodes first (with self-collision on), each hidden from the sweep for
+        // the group's duration — its x quantum in this thread's table is the box's low corner − 1,
+        // 0xFFFF quanta past its width — and, for a box 0xFFFF wide, told by its stamp.
+        int kept = 0;
+        const std::uint16_t hidden = static_cast<std::uint16_t>(q_lo[0] - 1);
+        if (topo.self_collision)
+          for (; kept < num_nodes; ++kept) {
+            const int slot = vertex_slot[vo + nodes[kept]];
+            vertex_group[vo + nodes[kept]] = stamp;
+            kept_slot[kept] = slot;
+            kept_qx[kept] = table_qx[slot], kept_qy[kept] = table_qy[slot], kept_qz[kept] = table_qz[slot];
+            table_qx[slot] = hidden;
+          }
+        // With self-collision off, no vertex of the group's object is kept.
         const int other_begin = topo.self_collision ? 0 : vo, other_end = topo.self_collision ? 0 : object_vertex_offset_[o + 1];
-        // Lanes of the eight table entries e .. e + 7 outside the box on some axis: nonzero 16-bit
-        // words. Per axis, d = q − q_lo modulo 2¹⁶, then d − width saturated at 0 is nonzero iff
-        // d > width: a vertex inside the box has 0 ≤ q − q_lo ≤ width < 2¹⁶, so it always passes.
-        auto outside8 = [&](int e) {
-          const __m128i dx = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(table_qx + e)), flo_x);
-          const __m128i dy = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(table_qy + e)), flo_y);
-          const __m128i dz = _mm_sub_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(table_qz + e)), flo_z);
-          return _mm_or_si128(_mm_or_si128(_mm_subs_epu16(dx, fw_x), _mm_subs_epu16(dy, fw_y)), _mm_subs_epu16(dz, fw_z));
-        };
-        // The vertices of table entries [e, e_end), kBlock at a time: a lane survives if it is one of
-        // the range's and inside the quantised box (own nodes never are). A row's range has 7.6
-        // vertices on average on the bench's myoma scene, so this is mostly one pass with no
-        // data-dependent branch (an empty range too: its lanes are all masked); the survivors, 2 per
-        // hundred vertices, go to the barycentric test. A survivor counts only if its cell is in row
+        // Then the other vertices inside the union box: a row's table entries [e, e_end) sixteen at a
+        // time; a lane is kept if it is one of the range's, inside the box, and its cell is in row
         // (ri, rj) — or is cell (ri, rj, rk) where the row is looked up cell by cell: a vertex of
-        // another row or cell in the same buckets (a hash collision) is tested on the visit of its own,
-        // which the box covers if the vertex is inside, so each vertex once per tet.
+        // another row or cell in the same buckets (a hash collision) is kept on the visit of its own,
+        // which the box covers if the vertex is inside, so each vertex once.
+        const Box16 union16 = box16(q_lo, q_hi);
         auto sweep = [&](int e, int e_end, std::int64_t ri, std::int64_t rj, std::int64_t rk, bool whole_row)
             __attribute__((always_inline)) {
           bucket_vertices += e_end - e;
           do {
             const int left = e_end - e;
-            const __m128i zero = _mm_setzero_si128();
-            int lanes = _mm_movemask_epi8(_mm_packs_epi16(_mm_cmpeq_epi16(outside8(e), zero),
-                                                          _mm_cmpeq_epi16(outside8(e + 8), zero)));
-            lanes &= left >= kBlock ? 0xFFFF : (1 << left) - 1;
+            int lanes = inside16(union16, table_qx, table_qy, table_qz, e) & (left >= kBlock ? 0xFFFF : (1 << left) - 1);
             while (lanes != 0) {
               const int slot = e + __builtin_ctz(lanes);
               lanes &= lanes - 1;
-              ++box_hits;
               const detail::HashedVertex& v = table[slot];
-              const int vertex = v.vertex;
-              if (v.cell[0] != ri || v.cell[1] != rj || (!whole_row && v.cell[2] != rk) || vertex == own0 ||
-                  vertex == own1 || vertex == own2 || vertex == own3 || (vertex >= other_begin && vertex < other_end))
+              if (v.cell[0] != ri || v.cell[1] != rj || (!whole_row && v.cell[2] != rk) ||
+                  (v.vertex >= other_begin && v.vertex < other_end) || vertex_group[v.vertex] == stamp)
                 continue;
-              if (frame_state == 0) form_frame();
-              if (frame_state < 0) return;   // a degenerate tet holds no vertex
-              ++barycentric_tests;
-              const Eigen::Vector4d lambda = lambda_of(frame, v.x);
-              if (!inside(lambda, tolerance)) continue;
-              VertexTetContact c;
-              c.vertex_object = object_of(object_vertex_offset_, vertex);
-              c.vertex = vertex - object_vertex_offset_[c.vertex_object];
-              c.tet_object = o;
-              c.tet = t;
-              c.barycentric = lambda;
-              penetration(topo, *positions_m[o], t, Eigen::Map<const Eigen::Vector3d>(v.x), &c);
-              w.contacts.push_back(c);
+              kept_slot[kept] = slot;
+              kept_qx[kept] = table_qx[slot], kept_qy[kept] = table_qy[slot], kept_qz[kept] = table_qz[slot];
+              ++kept;
             }
           } while ((e += kBlock) < e_end);
         };
@@ -555,10 +648,11 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         // cell by cell.
         const long num_rows = (i1 - i0 + 1) * (j1 - j0 + 1);
         const std::uint32_t run = static_cast<std::uint32_t>(k1 - k0);
-        tet_cells += num_rows * (k1 - k0 + 1);
-        tet_rows += num_rows;
+        ++groups;
+        group_cells += num_rows * (k1 - k0 + 1);
+        group_rows += num_rows;
         std::int64_t i = i0, j = j0;
-        for (long row = 0; row < num_rows && frame_state >= 0; ++row) {
+        for (long row = 0; row < num_rows; ++row) {
           const std::int64_t ri = i, rj = j;
           const bool wrap_j = j == j1;
           j = wrap_j ? j0 : j + 1;
@@ -569,16 +663,80 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
             sweep(begin_of[b0], begin_of[b0 + run + 1], ri, rj, 0, true);
             continue;
           }
-          for (std::int64_t k = k0; k <= k1 && frame_state >= 0; ++k) {
+          for (std::int64_t k = k0; k <= k1; ++k) {
             const std::uint32_t b = fast_mod(row_key(ri, rj) + static_cast<std::uint32_t>(k), M, n);
             sweep(begin_of[b], begin_of[b + 1], ri, rj, k, false);
           }
         }
-        for (int a = 0; a < 4; ++a) table_qx[own_slot[a]] = own_qx[a];
+        if (topo.self_collision)
+          for (int a = 0; a < num_nodes; ++a) table_qx[kept_slot[a]] = kept_qx[a];
+        kept_vertices += kept;
+        // Each tet: the kept vertices inside its own box, less its nodes, to the barycentric test.
+        for (int m = 0; m < count; ++m) {
+          t = group_tets[m];
+          const __m128i a = vertex_q[vo + topo.tets(0, t)], b = vertex_q[vo + topo.tets(1, t)];
+          const __m128i c = vertex_q[vo + topo.tets(2, t)], d = vertex_q[vo + topo.tets(3, t)];
+          const __m128i t_min = min_epi32(min_epi32(a, b), min_epi32(c, d)), t_max = max_epi32(max_epi32(a, b), max_epi32(c, d));
+          std::int64_t lo[3], hi[3];
+          for (int k = 0; k < 3; ++k) lo[k] = lane(t_min, k) - inflate, hi[k] = lane(t_max, k) + inflate;
+          const Box16 tet16 = box16(lo, hi);
+          const int own = topo.self_collision ? own_mask[m] : 0;
+          frame_state = 0;
+          for (int e = 0; e < kept && frame_state >= 0; e += kBlock) {
+            const int left = kept - e;
+            int lanes = inside16(tet16, kept_qx, kept_qy, kept_qz, e) & (left >= kBlock ? 0xFFFF : (1 << left) - 1) &
+                        ~(e == 0 ? own : 0);
+            while (lanes != 0) {
+              const detail::HashedVertex& v = table[kept_slot[e + __builtin_ctz(lanes)]];
+              lanes &= lanes - 1;
+              ++box_hits;
+              if (frame_state == 0) form_frame();
+              if (frame_state < 0) break;   // a degenerate tet holds no vertex
+              ++barycentric_tests;
+              const Eigen::Vector4d mu = scaled_lambda(frame, v.x);
+              if (!inside(mu, frame, tolerance)) continue;
+              if (frame_state == 1) check_degenerate();
+              if (frame_state < 0) break;
+              VertexTetContact contact;
+              contact.vertex_object = object_of(object_vertex_offset_, v.vertex);
+              contact.vertex = v.vertex - object_vertex_offset_[contact.vertex_object];
+              contact.tet_object = o;
+              contact.tet = t;
+              contact.barycentric = mu / frame.det;
+              penetration(topo, *positions_m[o], t, Eigen::Map<const Eigen::Vector3d>(v.x), &contact);
+              w.contacts.push_back(contact);
+            }
+          }
+        }
+        return true;
+      };
+      // Groups in chunks, handed out as threads ask (costs differ between regions: equal ranges left one
+      // thread 8 % more of the 3 polyps scene's pass). Every group is passed, even after an error, and
+      // each thread keeps its lowest erring tet, so the error reported is the lowest of all.
+      int o = 0;
+#pragma omp for schedule(dynamic, kGroupsPerChunk) nowait
+      for (long g = 0; g < num_groups; ++g) {
+        while (g >= object_group_offset_[o + 1]) ++o;
+        while (g < object_group_offset_[o]) --o;
+        const CollisionTopology& topo = *objects[o];
+        const int gl = static_cast<int>(g - object_group_offset_[o]);
+        const int first = topo.group_begin[gl], count = topo.group_begin[gl + 1] - first;
+        const int node_begin = topo.group_node_begin[gl];
+        if (pass_group(o, &topo.group_tets[first], count, &topo.group_nodes[node_begin],
+                       topo.group_node_begin[gl + 1] - node_begin, &topo.group_tet_mask[first], static_cast<int>(g)))
+          continue;
+        static constexpr std::uint16_t kAllFour = 0xF;
+        for (int m = 0; m < count; ++m) {
+          const int t = topo.group_tets[first + m];
+          const int nodes[4] = {topo.tets(0, t), topo.tets(1, t), topo.tets(2, t), topo.tets(3, t)};
+          pass_group(o, &t, 1, nodes, 4, &kAllFour, -2 - (object_tet_offset_[o] + t));
+        }
       }
-      w.tet_cells = tet_cells;
-      w.tet_rows = tet_rows;
+      w.groups = groups;
+      w.group_cells = group_cells;
+      w.group_rows = group_rows;
       w.bucket_vertices = bucket_vertices;
+      w.kept_vertices = kept_vertices;
       w.box_hits = box_hits;
       w.barycentric_tests = barycentric_tests;
       std::sort(w.contacts.begin(), w.contacts.end(), contact_order);
@@ -589,21 +747,26 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
 
   // Phase 4: the first error (lowest tet), else the sorted lists merged.
   const double cpu4 = thread_cpu_s();
+  int first_error = -1;
   for (int k = 0; k < team; ++k)
-    if (workers_[k].error_tet >= 0) {
-      const long g = workers_[k].error_tet;
-      const int o = static_cast<int>(std::upper_bound(object_tet_offset_.begin(), object_tet_offset_.end(), g) -
-                                     object_tet_offset_.begin()) - 1;
-      throw Error(workers_[k].error, {"", 0, "collision object " + std::to_string(o), g - object_tet_offset_[o]});
-    }
+    if (workers_[k].error_tet >= 0 && (first_error < 0 || workers_[k].error_tet < workers_[first_error].error_tet))
+      first_error = k;
+  if (first_error >= 0) {
+    const long g = workers_[first_error].error_tet;
+    const int o = static_cast<int>(std::upper_bound(object_tet_offset_.begin(), object_tet_offset_.end(), g) -
+                                   object_tet_offset_.begin()) - 1;
+    throw Error(workers_[first_error].error, {"", 0, "collision object " + std::to_string(o), g - object_tet_offset_[o]});
+  }
   for (int k = 0; k < team; ++k) {
     merged_.swap(*contacts);
     contacts->resize(merged_.size() + workers_[k].contacts.size());
     std::merge(merged_.begin(), merged_.end(), workers_[k].contacts.begin(), workers_[k].contacts.end(),
                contacts->begin(), contact_order);
-    stats_.tet_cells += workers_[k].tet_cells;
-    stats_.tet_rows += workers_[k].tet_rows;
+    stats_.groups += workers_[k].groups;
+    stats_.group_cells += workers_[k].group_cells;
+    stats_.group_rows += workers_[k].group_rows;
     stats_.bucket_vertices += workers_[k].bucket_vertices;
+    stats_.kept_vertices += workers_[k].kept_vertices;
     stats_.box_hits += workers_[k].box_hits;
     stats_.barycentric_tests += workers_[k].barycentric_tests;
     for (int phase = 1; phase <= 3; ++phase) {
@@ -633,8 +796,9 @@ void SpatialHash::detect_brute_force(const SpatialHashModel& model, const std::v
     frames[o].resize(tets.cols());
     valid[o].resize(tets.cols());
     for (int t = 0; t < tets.cols(); ++t)
-      valid[o][t] = tet_frame(x.col(tets(0, t)), x.col(tets(1, t)), x.col(tets(2, t)), x.col(tets(3, t)),
-                              model.degenerate_volume_ratio, &frames[o][t]);
+      valid[o][t] = tet_frame(x.col(tets(0, t)), x.col(tets(1, t)), x.col(tets(2, t)), x.col(tets(3, t)), &frames[o][t]) &&
+                    !degenerate(frames[o][t], x.col(tets(0, t)), x.col(tets(1, t)), x.col(tets(2, t)), x.col(tets(3, t)),
+                                model.degenerate_volume_ratio);
   }
   for (std::size_t o = 0; o < objects.size(); ++o)
     for (int v = 0; v < objects[o]->num_nodes; ++v) {
@@ -643,14 +807,14 @@ void SpatialHash::detect_brute_force(const SpatialHashModel& model, const std::v
         for (int t = 0; t < objects[to]->tets.cols(); ++t) {
           if (to == o && (!objects[o]->self_collision || uses_node(*objects[o], t, v))) continue;
           if (!valid[to][t]) continue;
-          const Eigen::Vector4d lambda = lambda_of(frames[to][t], p.data());
-          if (!inside(lambda, model.barycentric_tolerance)) continue;
+          const Eigen::Vector4d mu = scaled_lambda(frames[to][t], p.data());
+          if (!inside(mu, frames[to][t], model.barycentric_tolerance)) continue;
           VertexTetContact c;
           c.vertex_object = static_cast<int>(o);
           c.vertex = v;
           c.tet_object = static_cast<int>(to);
           c.tet = t;
-          c.barycentric = lambda;
+          c.barycentric = mu / frames[to][t].det;
           penetration(*objects[to], *positions_m[to], t, p, &c);
           contacts->push_back(c);
         }

@@ -13,17 +13,24 @@
 //     instead; adding k keeps its spread over (i, j) and makes the cells of one row (i, j, ·)
 //     consecutive buckets. The vertices are then sorted by bucket with a counting sort into one flat
 //     array (records for the barycentric test, 16-bit columns of q for the box filter);
-//  2. tet pass — each tet's box in quantised coordinates (its nodes' q, inflated) and every row of
-//     cells it overlaps: the row's cells k0..k1 are buckets b0 .. b0 + k1 − k0, one contiguous run of
-//     the table (looked up cell by cell where the run wraps). The run's vertices are filtered sixteen
-//     at a time (SSE2, q modulo 2¹⁶) for lying inside the box and not being a node of the tet, and
-//     each survivor that lies in that very row (hash collisions dropped by comparing cell indices,
-//     which also visits a vertex at most once per tet) is tested with barycentric coordinates
+//  2. tet pass, by tet groups (CollisionTopology: tets sharing nodes, at most 8 nodes, e.g. the six
+//     tets of a hex). A group's box in quantised coordinates (its nodes' q, inflated) is swept once:
+//     every row of cells it overlaps — the row's cells k0..k1 are buckets b0 .. b0 + k1 − k0, one
+//     contiguous run of the table (looked up cell by cell where the run wraps) — is filtered sixteen
+//     vertices at a time (SSE2, q modulo 2¹⁶) for lying inside the box, and each survivor that lies in
+//     that very row (hash collisions dropped by comparing cell indices, which also keeps a vertex at
+//     most once) is kept with the group's own nodes. Each tet of the group then filters the kept
+//     vertices against its own box, less its nodes, and tests each survivor with barycentric
+//     coordinates
 //         (λ1, λ2, λ3)ᵀ = D⁻¹ (p − x0),  D = [x1 − x0, x2 − x0, x3 − x0],  λ0 = 1 − λ1 − λ2 − λ3,
-//     inside iff every λ_k ≥ −tolerance (§4.3); D⁻¹ is formed only for tets that get such a vertex.
-//     The filter only ever keeps more than the barycentric test would: q is monotone in x.
+//     inside iff every λ_k ≥ −tolerance (§4.3), evaluated as |det D| λ from D's cofactors (no
+//     division), formed only for tets that get such a vertex. The filters only ever keep more than
+//     the barycentric test would: q is monotone in x. A group whose box covers more than 27 cells per
+//     tet (tets far apart, or cells much smaller than the tets) is passed one tet at a time. A group
+//     sweeps 4.5 rows for its 6 tets where a tet alone swept 3.5 (bench's myoma scene), and its tets
+//     filter about 8 kept vertices instead of 30 found.
 // Scenes must lie within 2²⁰ cells of x_ref (a tet beyond is a tessera::Error naming it).
-// The tet pass runs on OpenMP threads in equal contiguous ranges of tets; the paper keeps the hashing
+// The tet pass runs on OpenMP threads, which take the groups in chunks as they ask; the paper keeps the hashing
 // serial, and here each thread hashes all vertices into its own copy of the table (O(vertices + n),
 // no shared writes, no barrier), the same table for any thread count. Each thread sorts its
 // contacts, and the sorted lists are merged, so the contact list is the brute-force one — ordered by vertex (object, index), then tet (object, index) — for any
@@ -58,6 +65,16 @@ struct CollisionTopology {
   std::vector<int> node_boundary_begin;  // CSR: boundary triangles using node i are
   std::vector<int> node_boundary;        //   node_boundary[node_boundary_begin[i] .. [i + 1])
   bool self_collision = true;            // test this object's vertices against its own tets
+  // Tet groups of the detector's tet pass: tets sharing nodes, at most kMaxGroupTets on at most
+  // kMaxGroupNodes distinct nodes. Group g is the tets group_tets[group_begin[g] .. [g + 1]) on the
+  // nodes group_nodes[group_node_begin[g] .. [g + 1]); bit i of group_tet_mask[k] is set iff the
+  // group's node i is one of tet group_tets[k]'s.
+  static constexpr int kMaxGroupNodes = 8, kMaxGroupTets = 16;
+  std::vector<int> group_begin;
+  std::vector<int> group_tets;
+  std::vector<int> group_node_begin;
+  std::vector<int> group_nodes;
+  std::vector<std::uint16_t> group_tet_mask;
 };
 
 // Builds the topology; an index outside [0, num_nodes) or a tet repeating a node is a tessera::Error
@@ -82,11 +99,13 @@ struct SpatialHashStats {
   double wall_s[kPhases] = {};             // as seen by the calling thread
   double max_thread_cpu_s[kPhases] = {};   // the busiest thread's CPU time: the phase's length on idle cores
   double sum_thread_cpu_s[kPhases] = {};
-  long tet_cells = 0;                      // (tet, cell) pairs
-  long tet_rows = 0;                       // (tet, row) pairs: bucket runs swept
-  long bucket_vertices = 0;                // vertices found in those runs, each tested against the tet's box
-  long box_hits = 0;                       // of those, inside the quantised box and not a node of the tet
-  long barycentric_tests = 0;              // of those, in the row (or cell) visited
+  long groups = 0;                         // tet groups passed (a group too spread out counts its tets)
+  long group_cells = 0;                    // (group, cell) pairs
+  long group_rows = 0;                     // (group, row) pairs: bucket runs swept
+  long bucket_vertices = 0;                // vertices found in those runs, each tested against the group's box
+  long kept_vertices = 0;                  // the groups' nodes and, of those found, the others inside the box
+  long box_hits = 0;                       // (tet, kept vertex) pairs inside the tet's box, not its nodes
+  long barycentric_tests = 0;              // of those, tested (all but those of degenerate tets)
 };
 
 // One vertex of one object found inside a tet of another (or the same) object.
@@ -141,7 +160,8 @@ class SpatialHash {
  private:
   // One OpenMP thread's share of an update, reused between updates (no allocation once warm).
   struct alignas(64) Worker {
-    long tet_cells = 0, tet_rows = 0, bucket_vertices = 0, box_hits = 0, barycentric_tests = 0;
+    long groups = 0, group_cells = 0, group_rows = 0, bucket_vertices = 0, kept_vertices = 0, box_hits = 0,
+         barycentric_tests = 0;
     // The thread's copy of the table. Per global vertex: quantised coordinates (x, y, z, 0; see
     // spatial_hash.cpp), bucket and place in the table. Per bucket b: its vertices are
     // [bucket_begin[b], bucket_begin[b + 1]) of the table, sorted by bucket, then global index:
@@ -149,10 +169,15 @@ class SpatialHash {
     // filter (padded by 16 entries, so the filter's sixteen-wide read at a range's start stays inside).
     std::vector<std::array<std::int32_t, 4>> vertex_q;
     std::vector<std::uint32_t> vertex_bucket;
-    std::vector<int> vertex_slot;
     std::vector<int> bucket_begin;
     std::vector<detail::HashedVertex> vertices;
     std::vector<std::uint16_t> vertex_qx, vertex_qy, vertex_qz;
+    std::vector<int> vertex_slot;
+    // The tet pass's group: the table slots and 16-bit coordinates of the vertices inside its union
+    // box (its nodes first), and the group that last placed each global vertex among its nodes.
+    std::vector<int> group_slot;
+    std::vector<std::uint16_t> group_qx, group_qy, group_qz;
+    std::vector<int> vertex_group;
     long error_tet = -1;             // first tet (global) this thread could not hash
     std::string error;
     double cpu_s[SpatialHashStats::kPhases] = {};
@@ -163,7 +188,7 @@ class SpatialHash {
   double cell_size_m_ = 0.0;
   int table_size_ = 0;
   std::uint64_t table_size_inverse_ = 0;   // ⌊(2⁶⁴ − 1) / n⌋ + 1, for the remainder by multiplication
-  std::vector<int> object_tet_offset_, object_vertex_offset_;
+  std::vector<int> object_tet_offset_, object_vertex_offset_, object_group_offset_;
   std::vector<Worker> workers_;
   std::vector<VertexTetContact> merged_;
   SpatialHashStats stats_;
