@@ -239,13 +239,8 @@ void form_groups(CollisionTopology* topo) {
   for (int t = 0; t < num_tets; ++t)
     for (int a = 0; a < 4; ++a) node_tets[fill[tets(a, t)]++] = t;
   std::vector<char> grouped(num_tets, 0);
-  std::vector<int> nodes, members;
+  std::vector<int> nodes, members, node_group(topo->num_nodes, -1);   // node_group: the seed of the node's group
   auto place = [&](int node) { return static_cast<int>(std::find(nodes.begin(), nodes.end(), node) - nodes.begin()); };
-  auto added = [&](int t) {
-    int count = 0;
-    for (int a = 0; a < 4; ++a) count += place(tets(a, t)) == static_cast<int>(nodes.size());
-    return count;
-  };
   topo->group_begin.assign(1, 0);
   topo->group_node_begin.assign(1, 0);
   topo->group_tets.clear();
@@ -257,7 +252,7 @@ void form_groups(CollisionTopology* topo) {
     members.clear();
     for (int t = seed; t >= 0;) {
       for (int a = 0; a < 4; ++a)
-        if (place(tets(a, t)) == static_cast<int>(nodes.size())) nodes.push_back(tets(a, t));
+        if (node_group[tets(a, t)] != seed) node_group[tets(a, t)] = seed, nodes.push_back(tets(a, t));
       members.push_back(t);
       grouped[t] = 1;
       if (static_cast<int>(members.size()) == CollisionTopology::kMaxGroupTets) break;
@@ -266,7 +261,8 @@ void form_groups(CollisionTopology* topo) {
         for (int k = node_tets_begin[nodes[i]]; k < node_tets_begin[nodes[i] + 1]; ++k) {
           const int u = node_tets[k];
           if (grouped[u]) continue;
-          const int more = added(u);
+          int more = 0;
+          for (int a = 0; a < 4; ++a) more += node_group[tets(a, u)] != seed;
           if (static_cast<int>(nodes.size()) + more <= CollisionTopology::kMaxGroupNodes &&
               (more < best_added || (more == best_added && u < best)))
             best = u, best_added = more;
