@@ -207,23 +207,6 @@ void check_inputs(const std::vector<const CollisionTopology*>& objects,
   }
 }
 
-}  // namespace
-
-int next_prime(int n) {
-  if (n <= 2) return 2;
-  for (int c = n | 1;; c += 2) {
-    bool prime = true;
-    for (int d = 3; static_cast<long>(d) * d <= c; d += 2)
-      if (c % d == 0) {
-        prime = false;
-        break;
-      }
-    if (prime) return c;
-  }
-}
-
-namespace {
-
 // The tet groups of CollisionTopology, greedily: the lowest tet not yet grouped starts a group, which
 // then takes, while it has fewer than kMaxGroupTets tets, the ungrouped tet on its nodes that adds the
 // fewest nodes (the lowest such), as long as the nodes stay at most kMaxGroupNodes. On a hex mesh split
@@ -282,6 +265,19 @@ void form_groups(CollisionTopology* topo) {
 }
 
 }  // namespace
+
+int next_prime(int n) {
+  if (n <= 2) return 2;
+  for (int c = n | 1;; c += 2) {
+    bool prime = true;
+    for (int d = 3; static_cast<long>(d) * d <= c; d += 2)
+      if (c % d == 0) {
+        prime = false;
+        break;
+      }
+    if (prime) return c;
+  }
+}
 
 CollisionTopology make_collision_topology(const Eigen::Matrix4Xi& tets, int num_nodes, bool self_collision) {
   if (num_nodes < 0) throw Error("negative node count", {"", 0, "num_nodes", -1});
