@@ -51,9 +51,11 @@ double thread_cpu_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-// The frame; false if det D is zero or not finite.
-bool tet_frame(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1, const Eigen::Vector3d& x2,
-               const Eigen::Vector3d& x3, TetFrame* t) {
+// The frame; false if det D is zero or not finite. Forced inline: as a call it cost the tet pass 5 %
+// (bench's three scenes).
+__attribute__((always_inline)) inline bool tet_frame(const Eigen::Vector3d& x0, const Eigen::Vector3d& x1,
+                                                     const Eigen::Vector3d& x2, const Eigen::Vector3d& x3,
+                                                     TetFrame* t) {
   const Eigen::Vector3d e1 = x1 - x0, e2 = x2 - x0, e3 = x3 - x0;
   Eigen::Vector3d c1 = e2.cross(e3), c2 = e3.cross(e1), c3 = e1.cross(e2);
   double det = e1.dot(c1);
@@ -511,12 +513,22 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       struct Box16 {
         __m128i lo[3], width[3];
       };
-      auto box16 = [](const std::int64_t* q_lo, const std::int64_t* q_hi) {
+      // The filter's box from a node box (q_min, q_max) inflated by Δ (32-bit lanes: boxes are passed
+      // only within range): lows modulo 2¹⁶ and widths (0xFFFF, every vertex passes that axis, for a
+      // box 2¹⁶ − 1 quanta or wider), each broadcast to the eight 16-bit lanes in registers.
+      auto box16_of = [](__m128i q_min, __m128i q_max, __m128i inflate) __attribute__((always_inline)) {
+        const __m128i lo = _mm_sub_epi32(q_min, inflate);
+        // min(hi, lo + 0xFFFF) − lo: hi − lo itself may be 2³¹ for a box spanning the whole range.
+        const __m128i width =
+            _mm_sub_epi32(min_epi32(_mm_add_epi32(q_max, inflate), _mm_add_epi32(lo, _mm_set1_epi32(0xFFFF))), lo);
+        auto words = [](__m128i v) { return _mm_shufflehi_epi16(_mm_shufflelo_epi16(v, 0), 0); };
         Box16 b;
-        for (int a = 0; a < 3; ++a) {
-          b.lo[a] = _mm_set1_epi16(static_cast<short>(static_cast<std::uint16_t>(q_lo[a])));
-          b.width[a] = _mm_set1_epi16(static_cast<short>(std::min<std::int64_t>(q_hi[a] - q_lo[a], 0xFFFF)));
-        }
+        b.lo[0] = words(_mm_shuffle_epi32(lo, _MM_SHUFFLE(0, 0, 0, 0)));
+        b.lo[1] = words(_mm_shuffle_epi32(lo, _MM_SHUFFLE(1, 1, 1, 1)));
+        b.lo[2] = words(_mm_shuffle_epi32(lo, _MM_SHUFFLE(2, 2, 2, 2)));
+        b.width[0] = words(_mm_shuffle_epi32(width, _MM_SHUFFLE(0, 0, 0, 0)));
+        b.width[1] = words(_mm_shuffle_epi32(width, _MM_SHUFFLE(1, 1, 1, 1)));
+        b.width[2] = words(_mm_shuffle_epi32(width, _MM_SHUFFLE(2, 2, 2, 2)));
         return b;
       };
       auto inside16 = [](const Box16& b, const std::uint16_t* qx, const std::uint16_t* qy, const std::uint16_t* qz,
@@ -613,7 +625,8 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
         // (ri, rj) — or is cell (ri, rj, rk) where the row is looked up cell by cell: a vertex of
         // another row or cell in the same buckets (a hash collision) is kept on the visit of its own,
         // which the box covers if the vertex is inside, so each vertex once.
-        const Box16 union16 = box16(q_lo, q_hi);
+        const __m128i inflate_v = _mm_set1_epi32(static_cast<int>(inflate));
+        const Box16 union16 = box16_of(u_min, u_max, inflate_v);
         auto sweep = [&](int e, int e_end, std::int64_t ri, std::int64_t rj, std::int64_t rk, bool whole_row)
             __attribute__((always_inline)) {
           bucket_vertices += e_end - e;
@@ -669,9 +682,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
           const __m128i a = vertex_q[vo + topo.tets(0, t)], b = vertex_q[vo + topo.tets(1, t)];
           const __m128i c = vertex_q[vo + topo.tets(2, t)], d = vertex_q[vo + topo.tets(3, t)];
           const __m128i t_min = min_epi32(min_epi32(a, b), min_epi32(c, d)), t_max = max_epi32(max_epi32(a, b), max_epi32(c, d));
-          std::int64_t lo[3], hi[3];
-          for (int k = 0; k < 3; ++k) lo[k] = lane(t_min, k) - inflate, hi[k] = lane(t_max, k) + inflate;
-          const Box16 tet16 = box16(lo, hi);
+          const Box16 tet16 = box16_of(t_min, t_max, inflate_v);
           const int own = topo.self_collision ? own_mask[m] : 0;
           frame_state = 0;
           for (int e = 0; e < kept && frame_state >= 0; e += kBlock) {
