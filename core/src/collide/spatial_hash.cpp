@@ -405,6 +405,8 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
                       : model_.num_threads > 0                    ? model_.num_threads
                                                                   : omp_get_max_threads();
   if (static_cast<int>(workers_.size()) < threads) workers_.resize(threads);
+  vertex_q_.resize(num_vertices);
+  vertex_bucket_.resize(num_vertices);
   stats_ = SpatialHashStats{};
   stats_.wall_s[0] = omp_get_wtime() - wall0;
   stats_.max_thread_cpu_s[0] = stats_.sum_thread_cpu_s[0] = thread_cpu_s() - cpu0;
@@ -425,13 +427,12 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       return static_cast<int>(std::upper_bound(offset.begin(), offset.end(), global) - offset.begin()) - 1;
     };
 
-    // Phases 1 and 2 build the table, every thread its own copy from all vertices (the paper keeps
-    // the hashing serial; here it is serial on each thread). One table written by all threads and
-    // read by all moved it between the cores' caches every update: on two threads the table phase
-    // took 2.3× its one-thread time and the tet pass 1.16× half its one-thread time (3 polyps
-    // scene), where the copy costs every thread 0.08 ms and no barrier.
-    w.vertex_bucket.resize(num_vertices);
-    w.vertex_q.resize(num_vertices);
+    // Phase 1 splits the vertices among the threads, into shared arrays that are read-only after a
+    // barrier; phase 2 builds the table, every thread its own copy from all vertices (the paper keeps
+    // the hashing serial). One table written by all threads and read by all moved it between the
+    // cores' caches every update: on two threads the table phase took 2.3× its one-thread time and
+    // the tet pass 1.16× half its one-thread time (3 polyps scene), where the copy costs every thread
+    // 0.05 ms and no barrier; the tet pass also writes to its thread's copy (hidden nodes).
     w.vertex_slot.resize(num_vertices);
     w.vertices.resize(num_vertices);
     for (std::vector<std::uint16_t>* column : {&w.vertex_qx, &w.vertex_qy, &w.vertex_qz})
@@ -441,19 +442,25 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     // Phase 1, vertex hashing: quantised coordinates q = ⌊(x − origin) s⌋, s = 2¹⁰ / l, clamped to
     // ±(kMaxQuantum + 2¹⁰) (beyond every cell a tet may reach, checked below), then the cell
     // q >> 10 and its bucket.
-    for (int o = 0; o < num_objects; ++o) {
-      const Eigen::Matrix3Xd& x = *positions_m[o];
-      for (int i = 0; i < x.cols(); ++i) {
-        const long gv = object_vertex_offset_[o] + i;
-        std::int32_t* q = w.vertex_q[gv].data();
-        for (int a = 0; a < 3; ++a)
-          q[a] = static_cast<std::int32_t>(floor_to_int(std::min(kClampQuantum, std::max(-kClampQuantum, (x(a, i) - origin[a]) * s))));
-        q[3] = 0;
-        w.vertex_bucket[gv] = fast_mod(row_key(q[0] >> kQuantumBits, q[1] >> kQuantumBits) +
-                                           static_cast<std::uint32_t>(q[2] >> kQuantumBits),
-                                       M, n);
+    {
+      const long v_begin = num_vertices * tid / nt, v_end = num_vertices * (tid + 1) / nt;
+      for (int o = v_begin < v_end ? object_of(object_vertex_offset_, v_begin) : num_objects; o < num_objects; ++o) {
+        const Eigen::Matrix3Xd& x = *positions_m[o];
+        const int vo = object_vertex_offset_[o];
+        const int i_end = static_cast<int>(std::min<long>(x.cols(), v_end - vo));
+        for (int i = static_cast<int>(std::max<long>(0, v_begin - vo)); i < i_end; ++i) {
+          std::int32_t* q = vertex_q_[vo + i].data();
+          for (int a = 0; a < 3; ++a)
+            q[a] = static_cast<std::int32_t>(floor_to_int(std::min(kClampQuantum, std::max(-kClampQuantum, (x(a, i) - origin[a]) * s))));
+          q[3] = 0;
+          vertex_bucket_[vo + i] = fast_mod(row_key(q[0] >> kQuantumBits, q[1] >> kQuantumBits) +
+                                                static_cast<std::uint32_t>(q[2] >> kQuantumBits),
+                                            M, n);
+        }
+        if (i_end < x.cols()) break;
       }
     }
+#pragma omp barrier
     end_phase(1);
     if (tid == 0) wall_mark[0] = omp_get_wtime(), team = nt;
 
@@ -463,14 +470,14 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
     {
       int* end_of = w.bucket_begin.data();
       std::fill(end_of, end_of + n + 1, 0);
-      for (long gv = 0; gv < num_vertices; ++gv) ++end_of[w.vertex_bucket[gv]];
+      for (long gv = 0; gv < num_vertices; ++gv) ++end_of[vertex_bucket_[gv]];
       for (int b = 1; b <= n; ++b) end_of[b] += end_of[b - 1];   // end_of[b]: one past bucket b's last slot
       for (int o = num_objects - 1; o >= 0; --o) {
         const Eigen::Matrix3Xd& x = *positions_m[o];
         for (int i = static_cast<int>(x.cols()) - 1; i >= 0; --i) {
           const long gv = object_vertex_offset_[o] + i;
-          const int slot = --end_of[w.vertex_bucket[gv]];
-          const std::int32_t* q = w.vertex_q[gv].data();
+          const int slot = --end_of[vertex_bucket_[gv]];
+          const std::int32_t* q = vertex_q_[gv].data();
           detail::HashedVertex& h = w.vertices[slot];
           for (int a = 0; a < 3; ++a) h.x[a] = x(a, i), h.cell[a] = q[a] >> kQuantumBits;
           h.vertex = static_cast<int>(gv);
@@ -496,7 +503,7 @@ void SpatialHash::detect(const std::vector<const CollisionTopology*>& objects,
       long groups = 0, group_cells = 0, group_rows = 0, bucket_vertices = 0, kept_vertices = 0, box_hits = 0,
            barycentric_tests = 0;
       const detail::HashedVertex* table = w.vertices.data();
-      const __m128i* vertex_q = reinterpret_cast<const __m128i*>(w.vertex_q.data());
+      const __m128i* vertex_q = reinterpret_cast<const __m128i*>(vertex_q_.data());
       std::uint16_t* table_qx = w.vertex_qx.data();
       const std::uint16_t *table_qy = w.vertex_qy.data(), *table_qz = w.vertex_qz.data();
       const int* begin_of = w.bucket_begin.data();

@@ -162,13 +162,10 @@ class SpatialHash {
   struct alignas(64) Worker {
     long groups = 0, group_cells = 0, group_rows = 0, bucket_vertices = 0, kept_vertices = 0, box_hits = 0,
          barycentric_tests = 0;
-    // The thread's copy of the table. Per global vertex: quantised coordinates (x, y, z, 0; see
-    // spatial_hash.cpp), bucket and place in the table. Per bucket b: its vertices are
-    // [bucket_begin[b], bucket_begin[b + 1]) of the table, sorted by bucket, then global index:
-    // records for the barycentric test, and 16-bit columns of the quantised coordinates for the box
-    // filter (padded by 16 entries, so the filter's sixteen-wide read at a range's start stays inside).
-    std::vector<std::array<std::int32_t, 4>> vertex_q;
-    std::vector<std::uint32_t> vertex_bucket;
+    // The thread's copy of the table. Per bucket b: its vertices are [bucket_begin[b], bucket_begin[b + 1])
+    // of the table, sorted by bucket, then global index: records for the barycentric test, and 16-bit
+    // columns of the quantised coordinates for the box filter (padded by 16 entries, so the filter's
+    // sixteen-wide read at a range's start stays inside). Per global vertex: its place in the table.
     std::vector<int> bucket_begin;
     std::vector<detail::HashedVertex> vertices;
     std::vector<std::uint16_t> vertex_qx, vertex_qy, vertex_qz;
@@ -189,6 +186,10 @@ class SpatialHash {
   int table_size_ = 0;
   std::uint64_t table_size_inverse_ = 0;   // ⌊(2⁶⁴ − 1) / n⌋ + 1, for the remainder by multiplication
   std::vector<int> object_tet_offset_, object_vertex_offset_, object_group_offset_;
+  // Per global vertex, shared by the threads: quantised coordinates (x, y, z, 0; see spatial_hash.cpp)
+  // and bucket.
+  std::vector<std::array<std::int32_t, 4>> vertex_q_;
+  std::vector<std::uint32_t> vertex_bucket_;
   std::vector<Worker> workers_;
   std::vector<VertexTetContact> merged_;
   SpatialHashStats stats_;
