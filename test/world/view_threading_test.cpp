@@ -146,16 +146,22 @@ Registry gated_registry(test::Gate& gate) {
   return registry;
 }
 
-struct OpenAtExit {
-  test::Gate& gate;
-  ~OpenAtExit() { gate.set_open(); }  // the view thread must finish before the simulation is destroyed
+// A simulation of `file` whose camera renders only while `gate` is open, its view on its own thread
+// in real time.
+struct GatedRealTimeView {
+  explicit GatedRealTimeView(const std::string& file)
+      : sim(scene::load_scene_file(scene_with_camera(file, "    type: gated_camera\n")), gated_registry(gate)) {
+    sim.set_view_threading(Threading::kRealTime);
+  }
+  ~GatedRealTimeView() { gate.set_open(); }  // the view thread must finish before the simulation is destroyed
+  test::Gate gate;
+  Simulation sim;
 };
 
 TEST(ViewThreading, RealTimeLoopNeverWaitsForASlowFrame) {
-  test::Gate gate;
-  Simulation sim(scene::load_scene_file(scene_with_camera("gated.yaml", "    type: gated_camera\n")), gated_registry(gate));
-  OpenAtExit open_at_exit{gate};
-  sim.set_view_threading(Threading::kRealTime);
+  GatedRealTimeView view("gated.yaml");
+  test::Gate& gate = view.gate;
+  Simulation& sim = view.sim;
   const Eigen::Matrix3Xd rest = sim.tissue_state().positions_m;
   const sim::Rate haptic = sim.wrench_rate();
   const Eigen::Isometry3d T0 = looking_down(0.026);
@@ -218,10 +224,9 @@ TEST(ViewThreading, RealTimeLoopNeverWaitsForASlowFrame) {
 }
 
 TEST(ViewThreading, ResetDropsTheFrameInFlight) {
-  test::Gate gate;
-  Simulation sim(scene::load_scene_file(scene_with_camera("reset.yaml", "    type: gated_camera\n")), gated_registry(gate));
-  OpenAtExit open_at_exit{gate};
-  sim.set_view_threading(Threading::kRealTime);
+  GatedRealTimeView view("reset.yaml");
+  test::Gate& gate = view.gate;
+  Simulation& sim = view.sim;
   const Eigen::Matrix3Xd rest = sim.tissue_state().positions_m;
   const sim::Rate haptic = sim.wrench_rate();
   sim.command_tool_pose(looking_down(0.030));  // 10 mm above the block
